@@ -1,0 +1,45 @@
+# A tank at rest: 0.1 m of water in a 0.1 x 0.05 m tank. Known answer: pressure at
+# depth d is rho0 g d (980.7 Pa at the floor), density stays near rho0, nothing moves.
+# Small variant for tests (4,000 fluid particles); hydrostatic_fine.yaml is 8x finer.
+name: hydrostatic
+gravity_m_s2: [0.0, 0.0, -9.81]
+container:
+  size_m: [0.1, 0.05, 0.15]
+  origin_m: [0.0, 0.0, 0.0]
+  open_top: true
+fluid_blocks:
+  - min_m: [0.0, 0.0, 0.0]
+    max_m: [0.1, 0.05, 0.1]
+solver:
+  particle_radius_m: 0.0025
+  support_radius_factor: 4.0
+  rest_density_kg_m3: 1000.0
+  speed_of_sound_m_s: auto
+  viscosity_alpha: 0.05
+  boundary_friction: 0.0
+  boundary_adhesion: 0.0
+time_stepping:
+  mode: global_cfl
+  lambda_v: 0.1
+  lambda_f: 0.05
+  lambda_c: 0.2
+  dt_min_s: 1.0e-7
+  dt_max_s: 1.0e-3
+duration_s: 1.0
+seed: 1
+probes:
+  - name: floor_pressure
+    kind: pressure
+    point_m: [0.05, 0.025, 0.0]
+    rate_hz: 50
+  - name: mid_depth_pressure
+    kind: pressure
+    point_m: [0.05, 0.025, 0.05]
+    rate_hz: 50
+  - name: water_height
+    kind: water_height
+    xy_m: [0.05, 0.025]
+    rate_hz: 50
+  - name: stats
+    kind: fluid_stats
+    rate_hz: 50

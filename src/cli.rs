@@ -1,0 +1,218 @@
+//! The command line: `simulate`, `check` and `bench`. A library function so tests
+//! drive the same code in-process; `main.rs` only calls [`run`].
+//!
+//! Exit status: 0 on success, 2 for bad input (scene file, flags), 1 when a run fails.
+
+use crate::bench;
+use crate::report::Report;
+use crate::sampling::box_walls::sample_box_walls;
+use crate::scene::{Scene, SceneError, TimeStepping};
+use crate::sim::Simulation;
+use anyhow::{anyhow, Context};
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Debug, Parser)]
+#[command(name = "fluidrig", version, about = "Water and rigid bodies: SPH fluid coupled with rigid bodies")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a scene offline (no ROS) and write a JSON report.
+    Simulate {
+        /// Scene file (YAML).
+        scene: PathBuf,
+        /// Simulated seconds, instead of the scene's `duration_s`.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Where to write the JSON report.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Validate a scene file and print what it describes.
+    Check {
+        /// Scene file (YAML).
+        scene: PathBuf,
+    },
+    /// Benchmarks (timings are reported, never asserted).
+    Bench {
+        #[command(subcommand)]
+        which: BenchCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchCommand {
+    /// Cost per fluid-particle step of the dam break at several particle counts.
+    Speed {
+        /// Target fluid particle counts.
+        #[arg(long, value_delimiter = ',', default_value = "20000,50000,100000")]
+        sizes: Vec<usize>,
+        /// Timed steps per size (after 10 warm-up steps).
+        #[arg(long, default_value_t = 100)]
+        steps: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Where to write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+/// Bad input: exit status 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct InputError(String);
+
+/// Parses `args` (program name first) and runs the subcommand.
+pub fn run<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+        }
+    };
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fluidrig: error: {e:#}");
+            let input = e.chain().any(|c| c.is::<SceneError>() || c.is::<InputError>());
+            ExitCode::from(if input { 2 } else { 1 })
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Simulate { scene, duration, report, threads } => simulate(scene, duration, report, threads),
+        Command::Check { scene } => check(scene),
+        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, json } } => {
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::speed(&sizes, steps, json.as_deref()))
+        }
+    }
+}
+
+fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(InputError("--threads: must be at least 1, got 0".into()).into());
+        }
+        b = b.num_threads(n);
+    }
+    b.build().context("cannot start the worker threads")
+}
+
+fn simulate(
+    path: PathBuf,
+    duration: Option<f64>,
+    report_path: Option<PathBuf>,
+    threads: Option<usize>,
+) -> anyhow::Result<()> {
+    let scene = Scene::load(&path)?;
+    let duration = match duration {
+        Some(d) if !(d.is_finite() && d > 0.0) => {
+            return Err(InputError(format!("--duration: must be a positive number of seconds, got {d}")).into())
+        }
+        Some(d) => d,
+        None => scene.duration,
+    };
+    let pool = thread_pool(threads)?;
+    let threads = pool.current_num_threads();
+    let (sim, wall) = pool.install(|| -> anyhow::Result<(Simulation, f64)> {
+        let t0 = Instant::now();
+        let mut sim = Simulation::new(&scene);
+        let bar = progress_bar(duration);
+        let mut last_shown = 0u64;
+        let result = sim.run_until(duration, |s| {
+            if let Some(b) = &bar {
+                let pos = (s.t / duration * 1000.0) as u64;
+                if pos != last_shown {
+                    last_shown = pos;
+                    b.set_position(pos);
+                    b.set_message(format!("t = {:.4} s, step {}", s.t, s.steps));
+                }
+            }
+        });
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        result.with_context(|| format!("simulating {}", path.display()))?;
+        Ok((sim, t0.elapsed().as_secs_f64()))
+    })?;
+    let report = Report::new(&sim, wall, threads);
+    println!(
+        "{}: {} fluid + {} boundary particles, {} steps to t = {:.4} s in {:.2} s wall \
+         ({:.3} us per particle-step, dt {:.2e}..{:.2e} s, {} escaped)",
+        report.scene,
+        report.particles.fluid,
+        report.particles.boundary,
+        report.steps,
+        report.simulated_s,
+        report.timing.wall_s,
+        report.timing.us_per_particle_step,
+        report.dt_s.min,
+        report.dt_s.max,
+        report.particles.escaped
+    );
+    if let Some(p) = report_path {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(&p, text).with_context(|| format!("writing the report {}", p.display()))?;
+        println!("report written to {}", p.display());
+    }
+    Ok(())
+}
+
+fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(1000);
+    let style = indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} (eta {eta})")
+        .map_err(|e| anyhow!("{e}"))
+        .ok()?;
+    b.set_style(style);
+    b.set_message(format!("0 of {duration} s"));
+    Some(b)
+}
+
+fn check(path: PathBuf) -> anyhow::Result<()> {
+    let scene = Scene::load(&path)?;
+    let s = &scene.solver;
+    let c = &scene.container;
+    let walls = sample_box_walls(c.min, c.max, s.spacing(), !c.open_top).len();
+    println!("{}: valid scene `{}`", path.display(), scene.name);
+    println!("  fluid particles     {}", scene.fluid_particle_count());
+    println!("  boundary particles  {walls} (container walls)");
+    println!("  particle radius     {} m, support h = {} m", s.particle_radius, s.support_radius());
+    println!("  speed of sound      {:.3} m/s", s.speed_of_sound);
+    match scene.time_stepping {
+        TimeStepping::Constant { dt } => println!("  time stepping       constant, dt = {dt:e} s"),
+        TimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max } => println!(
+            "  time stepping       global CFL, lambda_v {lambda_v}, lambda_f {lambda_f}, lambda_c {lambda_c}, \
+             dt in [{dt_min:e}, {dt_max:e}] s"
+        ),
+    }
+    println!("  duration            {} s, seed {}", scene.duration, scene.seed);
+    for p in &scene.probes {
+        println!("  probe               {} ({}, {} Hz)", p.name, p.kind.kind_name(), p.rate_hz);
+    }
+    Ok(())
+}

@@ -1,0 +1,17 @@
+//! fluidrig: water and rigid bodies together. WCSPH with Akinci boundary particles
+//! (see `../shared/design/METHOD.md`), scenes from YAML, offline runs with JSON
+//! reports, and benchmarks.
+//!
+//! Dependency direction: `cli -> {bench} -> sim -> {time, sampling, probes} -> sph`;
+//! `sph` and `sampling` import nothing else of the crate.
+
+pub mod bench;
+pub mod cli;
+pub mod probes;
+pub mod report;
+pub mod sampling;
+pub mod scene;
+pub mod sim;
+pub mod sph;
+pub mod time;
+pub mod util;

@@ -1,0 +1,423 @@
+//! Scenes: the YAML file ([`raw`]) and its validated form ([`Scene`]), in SI units.
+//!
+//! A scene is read once, checked once, and from then on the physics sees only
+//! finite, positive, consistent numbers. Every error names the file, the field
+//! (as a dotted path such as `solver.particle_radius_m`) and what is wrong.
+
+pub mod raw;
+
+pub use raw::Axis;
+use raw::{RawProbe, RawScene, RawTimeStepping, SoundSpeed};
+use std::path::Path;
+
+/// What was wrong with a scene, and where.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct SceneError {
+    /// The scene file (or `<string>` for in-memory text).
+    pub file: String,
+    /// Dotted path of the offending field, or `(file)` for the whole file.
+    pub field: String,
+    /// What is wrong, in words a person can act on.
+    pub message: String,
+}
+
+/// A box tank: interior `min..max`, floor at `min[2]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Container {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub open_top: bool,
+}
+
+/// A box of fluid and its initial velocity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FluidBlock {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub velocity: [f64; 3],
+}
+
+impl FluidBlock {
+    /// Particles per axis on a cubic lattice of the given spacing (first particle half a
+    /// spacing in from `min`).
+    pub fn lattice_counts(&self, spacing: f64) -> [usize; 3] {
+        let mut n = [0usize; 3];
+        for a in 0..3 {
+            n[a] = ((self.max[a] - self.min[a]) / spacing + 1e-6).floor().max(0.0) as usize;
+        }
+        n
+    }
+}
+
+/// Validated solver settings. `speed_of_sound` is resolved (never `auto` here).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solver {
+    pub particle_radius: f64,
+    pub support_radius_factor: f64,
+    pub rest_density: f64,
+    pub speed_of_sound: f64,
+    pub viscosity_alpha: f64,
+    pub boundary_friction: f64,
+    pub boundary_adhesion: f64,
+    pub tension: bool,
+    pub initial_jitter: f64,
+}
+
+impl Solver {
+    /// Kernel support radius h.
+    pub fn support_radius(&self) -> f64 {
+        self.particle_radius * self.support_radius_factor
+    }
+    /// Lattice spacing of fluid particles, 2 r.
+    pub fn spacing(&self) -> f64 {
+        2.0 * self.particle_radius
+    }
+}
+
+/// How the step size is chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TimeStepping {
+    Constant { dt: f64 },
+    GlobalCfl { lambda_v: f64, lambda_f: f64, lambda_c: f64, dt_min: f64, dt_max: f64 },
+}
+
+/// What a probe measures.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProbeKind {
+    Pressure { point: [f64; 3] },
+    WaterHeight { xy: [f64; 2] },
+    SurgeFront { axis: Axis, min_neighbours: u32 },
+    FluidStats,
+}
+
+impl ProbeKind {
+    /// The `kind` string of the scene file.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ProbeKind::Pressure { .. } => "pressure",
+            ProbeKind::WaterHeight { .. } => "water_height",
+            ProbeKind::SurgeFront { .. } => "surge_front",
+            ProbeKind::FluidStats => "fluid_stats",
+        }
+    }
+}
+
+/// A named probe sampled at `rate_hz` of simulated time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    pub name: String,
+    pub rate_hz: f64,
+    pub kind: ProbeKind,
+}
+
+/// A validated scene, SI units throughout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub name: String,
+    pub gravity: [f64; 3],
+    pub container: Container,
+    pub fluid_blocks: Vec<FluidBlock>,
+    pub solver: Solver,
+    pub time_stepping: TimeStepping,
+    pub duration: f64,
+    pub seed: u64,
+    pub probes: Vec<Probe>,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file.clone(),
+            field: "(file)".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        let default_name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+        Self::from_yaml(&text, &file, default_name)
+    }
+
+    /// Parses and validates scene text; `file` names it in errors.
+    pub fn from_yaml(text: &str, file: &str, default_name: &str) -> Result<Scene, SceneError> {
+        let de = serde_yaml::Deserializer::from_str(text);
+        let raw: RawScene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let loc = inner
+                .location()
+                .map(|l| format!(" (line {}, column {})", l.line(), l.column()))
+                .unwrap_or_default();
+            SceneError {
+                file: file.to_string(),
+                field: if path == "." || path.is_empty() { "(file)".into() } else { path },
+                message: format!("{inner}{loc}"),
+            }
+        })?;
+        validate(raw, file, default_name)
+    }
+
+    /// Number of fluid particles the blocks create.
+    pub fn fluid_particle_count(&self) -> usize {
+        let s = self.solver.spacing();
+        self.fluid_blocks.iter().map(|b| b.lattice_counts(s).iter().product::<usize>()).sum()
+    }
+
+    /// Height of the highest fluid above the floor (the `H` of hydrostatics and of `auto`).
+    pub fn fluid_height(&self) -> f64 {
+        self.fluid_blocks.iter().map(|b| b.max[2] - self.container.min[2]).fold(0.0, f64::max)
+    }
+}
+
+struct Checker<'a> {
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, field: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.file.to_string(), field: field.into(), message: message.into() }
+    }
+    fn finite(&self, field: &str, x: f64) -> Result<f64, SceneError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must be a finite number, got {x}")))
+        }
+    }
+    fn finite3(&self, field: &str, v: [f64; 3]) -> Result<[f64; 3], SceneError> {
+        for (i, x) in v.iter().enumerate() {
+            self.finite(&format!("{field}[{i}]"), *x)?;
+        }
+        Ok(v)
+    }
+    fn positive(&self, field: &str, x: f64) -> Result<f64, SceneError> {
+        self.finite(field, x)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must be positive, got {x}")))
+        }
+    }
+    fn non_negative(&self, field: &str, x: f64) -> Result<f64, SceneError> {
+        self.finite(field, x)?;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must be zero or positive, got {x}")))
+        }
+    }
+    fn in_range(&self, field: &str, x: f64, lo: f64, hi: f64, why: &str) -> Result<f64, SceneError> {
+        self.finite(field, x)?;
+        if x >= lo && x <= hi {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must lie in [{lo}, {hi}] ({why}), got {x}")))
+        }
+    }
+}
+
+fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, SceneError> {
+    let c = Checker { file };
+    let gravity = c.finite3("gravity_m_s2", raw.gravity_m_s2)?;
+
+    // Solver first: the container and blocks are checked against the particle size.
+    let s = &raw.solver;
+    let r = c.positive("solver.particle_radius_m", s.particle_radius_m)?;
+    let support = c.in_range(
+        "solver.support_radius_factor",
+        s.support_radius_factor,
+        2.5,
+        8.0,
+        "h must reach past the nearest lattice neighbours at 2 r",
+    )?;
+    let rho0 = c.positive("solver.rest_density_kg_m3", s.rest_density_kg_m3)?;
+    let alpha = c.non_negative("solver.viscosity_alpha", s.viscosity_alpha)?;
+    let friction = c.non_negative("solver.boundary_friction", s.boundary_friction)?;
+    let adhesion = c.in_range(
+        "solver.boundary_adhesion",
+        s.boundary_adhesion,
+        0.0,
+        2.0,
+        "the kappa of Akinci 2012 for p < 0; 2 is the mirrored pressure",
+    )?;
+    let jitter = c.in_range(
+        "solver.initial_jitter",
+        s.initial_jitter,
+        0.0,
+        0.5,
+        "a fraction of the particle radius",
+    )?;
+    let sound_factor = c.positive("solver.speed_of_sound_factor", s.speed_of_sound_factor)?;
+
+    let size = c.finite3("container.size_m", raw.container.size_m)?;
+    let origin = c.finite3("container.origin_m", raw.container.origin_m)?;
+    for (a, &l) in size.iter().enumerate() {
+        if l < 4.0 * r {
+            return Err(c.err(
+                format!("container.size_m[{a}]"),
+                format!("must be at least 4 particle radii ({} m), got {l}", 4.0 * r),
+            ));
+        }
+    }
+    let container = Container {
+        min: origin,
+        max: [origin[0] + size[0], origin[1] + size[1], origin[2] + size[2]],
+        open_top: raw.container.open_top,
+    };
+
+    if raw.fluid_blocks.is_empty() {
+        return Err(c.err("fluid_blocks", "is empty: a scene needs at least one fluid block"));
+    }
+    let spacing = 2.0 * r;
+    let tol = 1e-9 * (1.0 + size.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    let mut fluid_blocks = Vec::new();
+    for (i, b) in raw.fluid_blocks.iter().enumerate() {
+        let f = format!("fluid_blocks[{i}]");
+        let min = c.finite3(&format!("{f}.min_m"), b.min_m)?;
+        let max = c.finite3(&format!("{f}.max_m"), b.max_m)?;
+        let velocity = c.finite3(&format!("{f}.velocity_m_s"), b.velocity_m_s)?;
+        for a in 0..3 {
+            if max[a] <= min[a] {
+                return Err(c.err(
+                    format!("{f}.max_m[{a}]"),
+                    format!("must exceed min_m[{a}] = {}, got {}", min[a], max[a]),
+                ));
+            }
+            if min[a] < container.min[a] - tol || max[a] > container.max[a] + tol {
+                return Err(c.err(
+                    &f,
+                    format!(
+                        "lies outside the container along {}: block [{}, {}], tank [{}, {}]",
+                        ["x", "y", "z"][a],
+                        min[a],
+                        max[a],
+                        container.min[a],
+                        container.max[a]
+                    ),
+                ));
+            }
+        }
+        let block = FluidBlock { min, max, velocity };
+        let n = block.lattice_counts(spacing);
+        if n.iter().any(|&k| k == 0) {
+            return Err(c.err(
+                &f,
+                format!(
+                    "holds no particle: each side must be at least the spacing 2 r = {spacing} m, \
+                     sides are {:?}",
+                    [max[0] - min[0], max[1] - min[1], max[2] - min[2]]
+                ),
+            ));
+        }
+        fluid_blocks.push(block);
+    }
+
+    let g = (gravity[0].powi(2) + gravity[1].powi(2) + gravity[2].powi(2)).sqrt();
+    let height = fluid_blocks.iter().map(|b| b.max[2] - container.min[2]).fold(0.0, f64::max);
+    let speed_of_sound = match s.speed_of_sound_m_s {
+        SoundSpeed::Value(v) => c.positive("solver.speed_of_sound_m_s", v)?,
+        SoundSpeed::Auto => {
+            // Monaghan's rule: c_s = 10 v_max keeps density variation near 1 %; the
+            // fastest fluid expected is a fall through the scene's height, or the
+            // fastest initial block.
+            let v_fall = (2.0 * g * height).sqrt();
+            let v_init = fluid_blocks
+                .iter()
+                .map(|b| (b.velocity.iter().map(|x| x * x).sum::<f64>()).sqrt())
+                .fold(0.0, f64::max);
+            let v = v_fall.max(v_init);
+            if v <= 0.0 {
+                return Err(c.err(
+                    "solver.speed_of_sound_m_s",
+                    "`auto` needs gravity or moving fluid to estimate the fastest speed; give a value in m/s",
+                ));
+            }
+            sound_factor * v
+        }
+    };
+
+    let time_stepping = match raw.time_stepping {
+        RawTimeStepping::Constant { dt_s } => {
+            TimeStepping::Constant { dt: c.positive("time_stepping.dt_s", dt_s)? }
+        }
+        RawTimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min_s, dt_max_s } => {
+            let lv = c.in_range("time_stepping.lambda_v", lambda_v, 1e-4, 1.0, "a CFL number")?;
+            let lf = c.in_range("time_stepping.lambda_f", lambda_f, 1e-4, 1.0, "a CFL number")?;
+            let lc = c.in_range("time_stepping.lambda_c", lambda_c, 1e-4, 1.0, "a CFL number")?;
+            let dt_min = c.positive("time_stepping.dt_min_s", dt_min_s)?;
+            let dt_max = c.positive("time_stepping.dt_max_s", dt_max_s)?;
+            if dt_min > dt_max {
+                return Err(c.err(
+                    "time_stepping.dt_min_s",
+                    format!("must not exceed dt_max_s = {dt_max}, got {dt_min}"),
+                ));
+            }
+            TimeStepping::GlobalCfl { lambda_v: lv, lambda_f: lf, lambda_c: lc, dt_min, dt_max }
+        }
+    };
+
+    let duration = c.positive("duration_s", raw.duration_s)?;
+
+    let mut probes: Vec<Probe> = Vec::new();
+    for (i, p) in raw.probes.iter().enumerate() {
+        let f = format!("probes[{i}]");
+        let (name, rate) = p.name_rate();
+        let rate_hz = c.positive(&format!("{f}.rate_hz"), rate)?;
+        let inside = |field: &str, v: &[f64], axes: &[usize]| -> Result<(), SceneError> {
+            for (k, &a) in axes.iter().enumerate() {
+                let x = c.finite(&format!("{f}.{field}[{k}]"), v[k])?;
+                if x < container.min[a] - tol || x > container.max[a] + tol {
+                    return Err(c.err(
+                        format!("{f}.{field}[{k}]"),
+                        format!(
+                            "lies outside the container: {x} not in [{}, {}]",
+                            container.min[a], container.max[a]
+                        ),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        let kind = match p {
+            RawProbe::Pressure { point_m, .. } => {
+                inside("point_m", point_m, &[0, 1, 2])?;
+                ProbeKind::Pressure { point: *point_m }
+            }
+            RawProbe::WaterHeight { xy_m, .. } => {
+                inside("xy_m", xy_m, &[0, 1])?;
+                ProbeKind::WaterHeight { xy: *xy_m }
+            }
+            RawProbe::SurgeFront { axis, min_neighbours, .. } => {
+                ProbeKind::SurgeFront { axis: *axis, min_neighbours: *min_neighbours }
+            }
+            RawProbe::FluidStats { .. } => ProbeKind::FluidStats,
+        };
+        let name = name.map(str::to_string).unwrap_or_else(|| format!("{}_{i}", kind.kind_name()));
+        if probes.iter().any(|q| q.name == name) {
+            return Err(c.err(format!("{f}.name"), format!("`{name}` is used by another probe")));
+        }
+        probes.push(Probe { name, rate_hz, kind });
+    }
+
+    Ok(Scene {
+        name: raw.name.unwrap_or_else(|| default_name.to_string()),
+        gravity,
+        container,
+        fluid_blocks,
+        solver: Solver {
+            particle_radius: r,
+            support_radius_factor: support,
+            rest_density: rho0,
+            speed_of_sound,
+            viscosity_alpha: alpha,
+            boundary_friction: friction,
+            boundary_adhesion: adhesion,
+            tension: s.tension,
+            initial_jitter: jitter,
+        },
+        time_stepping,
+        duration,
+        seed: raw.seed,
+        probes,
+    })
+}

@@ -1,0 +1,252 @@
+//! The scene file as written: serde structs that mirror the YAML one to one.
+//!
+//! Every struct rejects unknown fields, and units are part of the field names
+//! (`_m`, `_s`, `_hz`, `_kg_m3`). Nothing here is checked beyond its type:
+//! [`super::validate`] turns a [`RawScene`] into a [`super::Scene`] once.
+
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+use std::fmt;
+
+/// A whole scene file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    /// A short name for reports and logs.
+    pub name: Option<String>,
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: [f64; 3],
+    pub container: RawContainer,
+    pub fluid_blocks: Vec<RawFluidBlock>,
+    pub solver: RawSolver,
+    pub time_stepping: RawTimeStepping,
+    pub duration_s: f64,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub probes: Vec<RawProbe>,
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// A box tank: its interior spans `origin_m .. origin_m + size_m`, floor at the lowest z.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawContainer {
+    pub size_m: [f64; 3],
+    #[serde(default)]
+    pub origin_m: [f64; 3],
+    #[serde(default = "yes")]
+    pub open_top: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A box of fluid filled with particles on a cubic lattice of spacing 2 r.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFluidBlock {
+    pub min_m: [f64; 3],
+    pub max_m: [f64; 3],
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+}
+
+/// Settings of the SPH solver.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSolver {
+    pub particle_radius_m: f64,
+    #[serde(default = "default_support")]
+    pub support_radius_factor: f64,
+    #[serde(default = "default_rho0")]
+    pub rest_density_kg_m3: f64,
+    #[serde(default)]
+    pub speed_of_sound_m_s: SoundSpeed,
+    #[serde(default = "default_sound_factor")]
+    pub speed_of_sound_factor: f64,
+    #[serde(default = "default_alpha")]
+    pub viscosity_alpha: f64,
+    #[serde(default)]
+    pub boundary_friction: f64,
+    #[serde(default)]
+    pub boundary_adhesion: f64,
+    #[serde(default)]
+    pub tension: bool,
+    #[serde(default)]
+    pub initial_jitter: f64,
+}
+
+fn default_support() -> f64 {
+    4.0
+}
+fn default_rho0() -> f64 {
+    1000.0
+}
+fn default_sound_factor() -> f64 {
+    10.0
+}
+fn default_alpha() -> f64 {
+    0.02
+}
+
+/// `auto` (from the scene's fluid height) or a value in m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum SoundSpeed {
+    #[default]
+    Auto,
+    Value(f64),
+}
+
+impl<'de> Deserialize<'de> for SoundSpeed {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = SoundSpeed;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("`auto` or a speed in m/s")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<SoundSpeed, E> {
+                if s == "auto" {
+                    Ok(SoundSpeed::Auto)
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Str(s), &self))
+                }
+            }
+            fn visit_f64<E: de::Error>(self, x: f64) -> Result<SoundSpeed, E> {
+                Ok(SoundSpeed::Value(x))
+            }
+            fn visit_i64<E: de::Error>(self, x: i64) -> Result<SoundSpeed, E> {
+                Ok(SoundSpeed::Value(x as f64))
+            }
+            fn visit_u64<E: de::Error>(self, x: u64) -> Result<SoundSpeed, E> {
+                Ok(SoundSpeed::Value(x as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// How the step size is chosen.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawTimeStepping {
+    Constant {
+        dt_s: f64,
+    },
+    GlobalCfl {
+        #[serde(default = "default_lambda_v")]
+        lambda_v: f64,
+        #[serde(default = "default_lambda_f")]
+        lambda_f: f64,
+        #[serde(default = "default_lambda_c")]
+        lambda_c: f64,
+        dt_min_s: f64,
+        dt_max_s: f64,
+    },
+}
+
+fn default_lambda_v() -> f64 {
+    0.1
+}
+fn default_lambda_f() -> f64 {
+    0.05
+}
+fn default_lambda_c() -> f64 {
+    0.2
+}
+
+/// A measurement sampled during the run, selected by `kind`. Every kind takes an
+/// optional `name` and a `rate_hz` (samples per simulated second, default 100).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawProbe {
+    /// Pressure at a point, extrapolated to the point from the fluid around it.
+    Pressure {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+        point_m: [f64; 3],
+    },
+    /// Free-surface height above the floor at a horizontal position.
+    WaterHeight {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+        xy_m: [f64; 2],
+    },
+    /// Furthest extent of the connected fluid along an axis.
+    SurgeFront {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+        #[serde(default = "default_axis")]
+        axis: Axis,
+        #[serde(default = "default_min_neighbours")]
+        min_neighbours: u32,
+    },
+    /// Density error, kinetic energy, speed, escaped and NaN counts.
+    FluidStats {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+    },
+}
+
+impl RawProbe {
+    /// The name given in the file, if any, and the sampling rate.
+    pub fn name_rate(&self) -> (Option<&str>, f64) {
+        match self {
+            RawProbe::Pressure { name, rate_hz, .. }
+            | RawProbe::WaterHeight { name, rate_hz, .. }
+            | RawProbe::SurgeFront { name, rate_hz, .. }
+            | RawProbe::FluidStats { name, rate_hz } => (name.as_deref(), *rate_hz),
+        }
+    }
+}
+
+fn default_rate() -> f64 {
+    100.0
+}
+
+fn default_axis() -> Axis {
+    Axis::X
+}
+fn default_min_neighbours() -> u32 {
+    4
+}
+
+/// A coordinate axis, optionally negated (`-x` measures the front moving toward -x).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum Axis {
+    #[serde(rename = "x")]
+    X,
+    #[serde(rename = "y")]
+    Y,
+    #[serde(rename = "z")]
+    Z,
+    #[serde(rename = "-x")]
+    NegX,
+    #[serde(rename = "-y")]
+    NegY,
+    #[serde(rename = "-z")]
+    NegZ,
+}
+
+impl Axis {
+    /// Index of the coordinate and the sign of the direction.
+    pub fn index_sign(self) -> (usize, f64) {
+        match self {
+            Axis::X => (0, 1.0),
+            Axis::Y => (1, 1.0),
+            Axis::Z => (2, 1.0),
+            Axis::NegX => (0, -1.0),
+            Axis::NegY => (1, -1.0),
+            Axis::NegZ => (2, -1.0),
+        }
+    }
+}

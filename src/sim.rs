@@ -1,0 +1,240 @@
+//! `Simulation`: owns the fluid, the step-size rule, the probes and the counters.
+//! `step()` calls named, timed phases in order; the state after a step is consistent
+//! (neighbour lists, densities and pressures belong to the new positions), so probes
+//! and snapshots read it as is.
+
+use crate::probes::ProbeSet;
+use crate::sampling::box_walls::sample_box_walls;
+use crate::scene::{Scene, TimeStepping};
+use crate::sph::boundary_akinci2012::wall_offset;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::{FluidWorld, Real, Vec3, WcsphParams};
+use crate::time::{DtLimit, Stepper};
+use crate::util::{Fnv1a, SplitMix64};
+use std::time::Instant;
+
+/// The phases of one step, in the order `step()` runs them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Forces,
+    StepSize,
+    Integrate,
+    Neighbours,
+    Density,
+    Probes,
+}
+
+impl Phase {
+    /// All phases in order.
+    pub const ALL: [Phase; 6] =
+        [Phase::Forces, Phase::StepSize, Phase::Integrate, Phase::Neighbours, Phase::Density, Phase::Probes];
+    /// Name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Forces => "forces",
+            Phase::StepSize => "step_size",
+            Phase::Integrate => "integrate",
+            Phase::Neighbours => "neighbours",
+            Phase::Density => "density",
+            Phase::Probes => "probes",
+        }
+    }
+}
+
+/// Wall time spent in each phase.
+#[derive(Debug, Clone, Default)]
+pub struct PhaseTimes(pub [f64; Phase::ALL.len()]);
+
+impl PhaseTimes {
+    fn time<T>(&mut self, phase: Phase, f: impl FnOnce() -> T) -> T {
+        let t0 = Instant::now();
+        let r = f();
+        self.0[phase as usize] += t0.elapsed().as_secs_f64();
+        r
+    }
+    /// Sum over phases.
+    pub fn total(&self) -> f64 {
+        self.0.iter().sum()
+    }
+}
+
+/// Why a simulation stopped.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SimError {
+    #[error("blow-up at step {step} (t = {t:.6} s): {cause}")]
+    BlowUp { step: u64, t: f64, cause: String },
+}
+
+/// Step-size statistics.
+#[derive(Debug, Clone)]
+pub struct DtStats {
+    pub min: f64,
+    pub max: f64,
+    pub sum: f64,
+    /// How many steps each condition set.
+    pub limits: Vec<(DtLimit, u64)>,
+}
+
+impl Default for DtStats {
+    fn default() -> Self {
+        DtStats { min: f64::INFINITY, max: 0.0, sum: 0.0, limits: DtLimit::ALL.iter().map(|&l| (l, 0)).collect() }
+    }
+}
+
+/// A running scene.
+pub struct Simulation {
+    pub scene: Scene,
+    pub world: FluidWorld,
+    pub stepper: Stepper,
+    pub probes: ProbeSet,
+    /// Simulated time, s.
+    pub t: f64,
+    pub steps: u64,
+    pub fluid_initial: usize,
+    pub dt_stats: DtStats,
+    pub phase_times: PhaseTimes,
+}
+
+impl Simulation {
+    /// Builds the particles of `scene` and samples the probes at t = 0.
+    pub fn new(scene: &Scene) -> Simulation {
+        let s = &scene.solver;
+        let spacing = s.spacing();
+        let h = s.support_radius();
+        let params = WcsphParams {
+            h: h as Real,
+            rho0: s.rest_density as Real,
+            mass: (s.rest_density * spacing.powi(3)) as Real,
+            sound_speed: s.speed_of_sound as Real,
+            alpha: s.viscosity_alpha as Real,
+            friction: s.boundary_friction as Real,
+            adhesion: s.boundary_adhesion as Real,
+            tension: s.tension,
+            gravity: to_vec3(scene.gravity),
+        };
+
+        let mut rng = SplitMix64::new(scene.seed);
+        let jitter = s.initial_jitter * s.particle_radius;
+        let (mut x, mut v) = (Vec::new(), Vec::new());
+        for b in &scene.fluid_blocks {
+            let n = b.lattice_counts(spacing);
+            for k in 0..n[2] {
+                for j in 0..n[1] {
+                    for i in 0..n[0] {
+                        let mut p = [0.0; 3];
+                        for (a, idx) in [i, j, k].into_iter().enumerate() {
+                            let jit = if jitter > 0.0 { jitter * (2.0 * rng.next_f64() - 1.0) } else { 0.0 };
+                            p[a] = b.min[a] + (idx as f64 + 0.5) * spacing + jit;
+                        }
+                        x.push(to_vec3(p));
+                        v.push(to_vec3(b.velocity));
+                    }
+                }
+            }
+        }
+
+        let c = &scene.container;
+        // The wall sheet sits behind the interior surface so that fluid filling the
+        // nominal interior is at rest density next to it (see `wall_offset`).
+        let offset = wall_offset(&CubicSpline::new(h as Real), spacing as Real) as f64;
+        let (wall_min, wall_max) = (
+            [c.min[0] - offset, c.min[1] - offset, c.min[2] - offset],
+            [c.max[0] + offset, c.max[1] + offset, c.max[2] + offset],
+        );
+        let walls: Vec<Vec3> =
+            sample_box_walls(wall_min, wall_max, spacing, !c.open_top).into_iter().map(to_vec3).collect();
+        // Fluid a particle radius past the wall sheet has leaked; above an open tank it
+        // may splash up to the tank's height again before it counts as gone.
+        let out = offset + s.particle_radius;
+        let top = if c.open_top { c.max[2] + (c.max[2] - c.min[2]) } else { c.max[2] + out };
+        let domain_min = to_vec3([c.min[0] - out, c.min[1] - out, c.min[2] - out]);
+        let domain_max = to_vec3([c.max[0] + out, c.max[1] + out, top]);
+        let fluid_initial = x.len();
+        let world = FluidWorld::new(params, x, v, walls, domain_min, domain_max);
+
+        let stepper = match scene.time_stepping {
+            TimeStepping::Constant { dt } => Stepper::Constant { dt },
+            TimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max } => {
+                Stepper::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max }
+            }
+        };
+        let mut probes = ProbeSet::new(scene);
+        probes.sample_due(0.0, &world);
+        Simulation {
+            scene: scene.clone(),
+            world,
+            stepper,
+            probes,
+            t: 0.0,
+            steps: 0,
+            fluid_initial,
+            dt_stats: DtStats::default(),
+            phase_times: PhaseTimes::default(),
+        }
+    }
+
+    /// One step, no longer than `max_dt`. Returns the step taken.
+    pub fn step(&mut self, max_dt: f64) -> Result<f64, SimError> {
+        let w = &mut self.world;
+        let pt = &mut self.phase_times;
+        pt.time(Phase::Forces, || w.compute_accelerations());
+        let (dt, limit) = pt.time(Phase::StepSize, || {
+            let (v_max, a_max) = (w.max_speed() as f64, w.max_accel() as f64);
+            self.stepper.next_dt(w.params.h as f64, w.params.sound_speed as f64, v_max, a_max)
+        });
+        let dt = dt.min(max_dt);
+        pt.time(Phase::Integrate, || w.integrate(dt as Real));
+        if let Some(i) = w.first_non_finite() {
+            return Err(SimError::BlowUp {
+                step: self.steps + 1,
+                t: self.t + dt,
+                cause: format!(
+                    "fluid particle {} became non-finite (x = {:?}, v = {:?}); the step {dt:.3e} s \
+                     is too large for this resolution and speed of sound",
+                    w.fluid.id[i], w.fluid.x[i], w.fluid.v[i]
+                ),
+            });
+        }
+        pt.time(Phase::Neighbours, || w.update_neighbours());
+        pt.time(Phase::Density, || w.compute_densities());
+        self.t += dt;
+        self.steps += 1;
+        let st = &mut self.dt_stats;
+        st.min = st.min.min(dt);
+        st.max = st.max.max(dt);
+        st.sum += dt;
+        if let Some(e) = st.limits.iter_mut().find(|e| e.0 == limit) {
+            e.1 += 1;
+        }
+        let (t, world, probes) = (self.t, &self.world, &mut self.probes);
+        pt.time(Phase::Probes, || probes.sample_due(t, world));
+        Ok(dt)
+    }
+
+    /// Steps until simulated time `t_end`, calling `progress` after each step.
+    pub fn run_until(&mut self, t_end: f64, mut progress: impl FnMut(&Simulation)) -> Result<(), SimError> {
+        // Steps below a nanosecond only round off the end time.
+        while t_end - self.t > 1e-9 {
+            self.step(t_end - self.t)?;
+            progress(self);
+        }
+        Ok(())
+    }
+
+    /// A fingerprint of the particle state (positions and velocities, bit for bit).
+    pub fn state_hash(&self) -> u64 {
+        let mut h = Fnv1a::default();
+        let f = &self.world.fluid;
+        for i in 0..f.len() {
+            h.write_u32(f.id[i]);
+            for c in f.x[i].iter().chain(f.v[i].iter()) {
+                h.write_u32(c.to_bits());
+            }
+        }
+        h.finish()
+    }
+}
+
+fn to_vec3(p: [f64; 3]) -> Vec3 {
+    Vec3::new(p[0] as Real, p[1] as Real, p[2] as Real)
+}

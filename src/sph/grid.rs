@@ -1,0 +1,126 @@
+//! Uniform grid of cell size h over a fixed domain, with particles sorted by cell.
+//!
+//! Cells are numbered x fastest, so the three cells x-1, x, x+1 of a row are one
+//! contiguous range of sorted particles: a query visits 9 ranges, not 27 cells.
+//! Positions outside the domain are clamped to its border cells; clamping is
+//! 1-Lipschitz per axis, so two points closer than h still land in adjacent cells
+//! and no neighbour is lost.
+
+use super::Vec3;
+use std::ops::Range;
+
+/// Marks a particle that is to be dropped by [`Grid::sort`].
+pub const DROP: u32 = u32::MAX;
+
+/// A dense uniform grid and the cell ranges of the particles sorted into it.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    origin: Vec3,
+    inv_cell: f32,
+    dims: [usize; 3],
+    /// `cell_start[c]..cell_start[c + 1]` are the sorted particles of cell c.
+    cell_start: Vec<u32>,
+}
+
+impl Grid {
+    /// A grid covering `min..max` with cubic cells of side `cell`.
+    pub fn new(min: Vec3, max: Vec3, cell: f32) -> Grid {
+        let mut dims = [1usize; 3];
+        for a in 0..3 {
+            dims[a] = (((max[a] - min[a]) / cell).ceil() as usize).max(1);
+        }
+        let n = dims[0] * dims[1] * dims[2];
+        Grid { origin: min, inv_cell: 1.0 / cell, dims, cell_start: vec![0; n + 1] }
+    }
+
+    /// Number of cells along each axis.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// Cell coordinates of `p`, clamped to the grid (NaN goes to cell 0).
+    #[inline(always)]
+    pub fn cell_coords(&self, p: &Vec3) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let f = ((p[a] - self.origin[a]) * self.inv_cell).floor();
+            // `as usize` saturates: negative and NaN give 0.
+            c[a] = (f as usize).min(self.dims[a] - 1);
+        }
+        c
+    }
+
+    #[inline(always)]
+    fn linear(&self, x: usize, y: usize, z: usize) -> usize {
+        x + self.dims[0] * (y + self.dims[1] * z)
+    }
+
+    /// Linear cell index of `p`.
+    #[inline(always)]
+    pub fn cell_of(&self, p: &Vec3) -> u32 {
+        let c = self.cell_coords(p);
+        self.linear(c[0], c[1], c[2]) as u32
+    }
+
+    /// Counting sort by cell key (`keys[i]`, or [`DROP`]): writes into `order` the old
+    /// index of each particle in sorted order (stable, so deterministic), leaving dropped
+    /// particles out, and records the cell ranges of the sorted particles.
+    pub fn sort(&mut self, keys: &[u32], order: &mut Vec<u32>) {
+        let nc = self.cell_start.len() - 1;
+        self.cell_start.iter_mut().for_each(|c| *c = 0);
+        for &k in keys {
+            if k != DROP {
+                self.cell_start[k as usize + 1] += 1;
+            }
+        }
+        for c in 0..nc {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        let kept = self.cell_start[nc] as usize;
+        order.clear();
+        order.resize(kept, 0);
+        let mut next: Vec<u32> = self.cell_start[..nc].to_vec();
+        for (i, &k) in keys.iter().enumerate() {
+            if k != DROP {
+                let slot = &mut next[k as usize];
+                order[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+        }
+    }
+
+    /// Calls `f` with each of the (up to 9) contiguous ranges of sorted particles in the
+    /// 27 cells around `p`.
+    #[inline(always)]
+    pub fn for_each_range(&self, p: &Vec3, mut f: impl FnMut(Range<usize>)) {
+        let c = self.cell_coords(p);
+        let x0 = c[0].saturating_sub(1);
+        let x1 = (c[0] + 1).min(self.dims[0] - 1);
+        for z in c[2].saturating_sub(1)..=(c[2] + 1).min(self.dims[2] - 1) {
+            for y in c[1].saturating_sub(1)..=(c[1] + 1).min(self.dims[1] - 1) {
+                let s = self.cell_start[self.linear(x0, y, z)] as usize;
+                let e = self.cell_start[self.linear(x1, y, z) + 1] as usize;
+                if e > s {
+                    f(s..e);
+                }
+            }
+        }
+    }
+
+    /// Calls `f` with the ranges of every cell within one cell of `(x, y)` horizontally,
+    /// over the whole height of the grid.
+    pub fn for_each_column_range(&self, p: &Vec3, mut f: impl FnMut(Range<usize>)) {
+        let c = self.cell_coords(p);
+        let x0 = c[0].saturating_sub(1);
+        let x1 = (c[0] + 1).min(self.dims[0] - 1);
+        for z in 0..self.dims[2] {
+            for y in c[1].saturating_sub(1)..=(c[1] + 1).min(self.dims[1] - 1) {
+                let s = self.cell_start[self.linear(x0, y, z)] as usize;
+                let e = self.cell_start[self.linear(x1, y, z) + 1] as usize;
+                if e > s {
+                    f(s..e);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,156 @@
+//! Weakly compressible SPH after Becker and Teschner (2007), "Weakly compressible SPH
+//! for free surface flows", SCA, with Akinci 2012 boundary terms (METHOD.md sections 2-3).
+//!
+//! - density by summation over fluid and boundary: rho_i = sum_j m W_ij + sum_k Psi_k W_ik
+//! - Tait: p_i = B ((rho_i / rho0)^7 - 1), B = rho0 c_s^2 / 7; negative pressure is
+//!   clamped to 0 between fluid particles unless the scene asks for tension
+//! - pressure: a_i -= sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij
+//! - artificial viscosity (Monaghan): Pi_ij = -nu min(v_ij . x_ij, 0) / (|x_ij|^2 + 0.01 h^2),
+//!   nu = 2 alpha h c_s / (rho_i + rho_j), a_i -= sum_j m Pi_ij grad W_ij
+//! - boundary pressure (Akinci eq. 10 with mirrored pressure): a_i -= kappa Psi_k p_i / rho_i^2
+//!   grad W_ik, kappa = 2 for p_i >= 0 and the scene's adhesion for p_i < 0
+//! - boundary friction (Akinci eq. 11): Pi_ik with nu = sigma h c_s / (2 rho_i)
+//!
+//! h is the kernel's support radius throughout, so alpha and sigma are relative to it.
+
+use super::neighbours::BLOCK;
+use super::{FluidWorld, Vec3};
+use rayon::prelude::*;
+
+/// Constants of the WCSPH model, in SI units.
+#[derive(Debug, Clone, Copy)]
+pub struct WcsphParams {
+    /// Kernel support radius h.
+    pub h: f32,
+    /// Rest density rho0.
+    pub rho0: f32,
+    /// Mass of one fluid particle.
+    pub mass: f32,
+    /// Speed of sound c_s.
+    pub sound_speed: f32,
+    /// Artificial viscosity alpha.
+    pub alpha: f32,
+    /// Boundary friction sigma.
+    pub friction: f32,
+    /// Boundary kappa for negative pressure (adhesion).
+    pub adhesion: f32,
+    /// Keep negative pressure between fluid particles.
+    pub tension: bool,
+    /// Gravity.
+    pub gravity: Vec3,
+}
+
+impl WcsphParams {
+    /// Tait stiffness B = rho0 c_s^2 / gamma with gamma = 7.
+    pub fn stiffness(&self) -> f32 {
+        self.rho0 * self.sound_speed * self.sound_speed / 7.0
+    }
+
+    /// Tait equation of state, unclamped.
+    #[inline(always)]
+    pub fn pressure(&self, rho: f32) -> f32 {
+        let s = rho / self.rho0;
+        let s3 = s * s * s;
+        self.stiffness() * (s3 * s3 * s - 1.0)
+    }
+
+    /// Pressure between fluid particles: clamped to 0 unless tension is on.
+    #[inline(always)]
+    pub fn fluid_pressure(&self, p: f32) -> f32 {
+        if self.tension {
+            p
+        } else {
+            p.max(0.0)
+        }
+    }
+}
+
+/// Densities and pressures of every fluid particle from the current neighbour lists.
+pub fn compute_densities(w: &mut FluidWorld) {
+    let k = w.kernel;
+    let prm = w.params;
+    let m = prm.mass;
+    let x = &w.fluid.x;
+    let bx = &w.boundary.x;
+    let psi = &w.boundary.psi;
+    let self_rho = m * k.w_zero();
+    w.fluid
+        .rho
+        .par_chunks_mut(BLOCK)
+        .zip(w.fluid.p.par_chunks_mut(BLOCK))
+        .zip(w.lists.blocks.par_iter())
+        .enumerate()
+        .for_each(|(b, ((rho, p), blk))| {
+            for l in 0..rho.len() {
+                let xi = x[b * BLOCK + l];
+                let mut sf = 0.0f32;
+                for &j in blk.fluid_of(l) {
+                    sf += k.w((xi - x[j as usize]).norm());
+                }
+                let mut sb = 0.0f32;
+                for &kk in blk.bnd_of(l) {
+                    sb += psi[kk as usize] * k.w((xi - bx[kk as usize]).norm());
+                }
+                let r = self_rho + m * sf + sb;
+                rho[l] = r;
+                p[l] = prm.pressure(r);
+            }
+        });
+}
+
+/// Accelerations of every fluid particle: gravity, pressure, viscosity, boundary
+/// pressure and friction.
+pub fn compute_accelerations(w: &mut FluidWorld) {
+    let k = w.kernel;
+    let prm = w.params;
+    let m = prm.mass;
+    let h = prm.h;
+    let eps = 0.01 * h * h;
+    let c = prm.sound_speed;
+    let (x, v, rho, p) = (&w.fluid.x, &w.fluid.v, &w.fluid.rho, &w.fluid.p);
+    let (bx, bv, psi) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi);
+    w.fluid.a.par_chunks_mut(BLOCK).zip(w.lists.blocks.par_iter()).enumerate().for_each(
+        |(b, (acc, blk))| {
+            for l in 0..acc.len() {
+                let i = b * BLOCK + l;
+                let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+                let p_raw = p[i];
+                let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
+                let mut a = Vec3::zeros();
+                for &j in blk.fluid_of(l) {
+                    let j = j as usize;
+                    let d = xi - x[j];
+                    let r2 = d.norm_squared();
+                    let r = r2.sqrt();
+                    let rhoj = rho[j];
+                    let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
+                    let vd = (vi - v[j]).dot(&d);
+                    if vd < 0.0 {
+                        let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
+                        s += -nu * vd / (r2 + eps);
+                    }
+                    a -= k.grad(d, r) * (m * s);
+                }
+                let kappa_p = if p_raw >= 0.0 {
+                    2.0 * p_raw / (rhoi * rhoi)
+                } else {
+                    prm.adhesion * p_raw / (rhoi * rhoi)
+                };
+                let nu_b = prm.friction * h * c / (2.0 * rhoi);
+                for &kk in blk.bnd_of(l) {
+                    let kk = kk as usize;
+                    let d = xi - bx[kk];
+                    let r2 = d.norm_squared();
+                    let r = r2.sqrt();
+                    let mut s = kappa_p;
+                    let vd = (vi - bv[kk]).dot(&d);
+                    if vd < 0.0 {
+                        s += -nu_b * vd / (r2 + eps);
+                    }
+                    a -= k.grad(d, r) * (psi[kk] * s);
+                }
+                acc[l] = a + prm.gravity;
+            }
+        },
+    );
+}
