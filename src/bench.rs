@@ -52,7 +52,7 @@ pub fn speed(sizes: &[usize], steps: usize, json: Option<&Path>) -> anyhow::Resu
         let mut scene = base.clone();
         scene.solver.particle_radius = radius_for(&base, target);
         scene.probes.clear();
-        let mut sim = Simulation::new(&scene);
+        let mut sim = Simulation::new(&scene)?;
         for _ in 0..10 {
             sim.step(f64::INFINITY)?;
         }

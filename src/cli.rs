@@ -5,9 +5,8 @@
 
 use crate::bench;
 use crate::report::Report;
-use crate::sampling::box_walls::sample_box_walls;
 use crate::scene::{Scene, SceneError, TimeStepping};
-use crate::sim::Simulation;
+use crate::sim::{container_walls, Simulation};
 use anyhow::{anyhow, Context};
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
@@ -138,7 +137,7 @@ fn simulate(
     let threads = pool.current_num_threads();
     let (sim, wall) = pool.install(|| -> anyhow::Result<(Simulation, f64)> {
         let t0 = Instant::now();
-        let mut sim = Simulation::new(&scene);
+        let mut sim = Simulation::new(&scene).with_context(|| format!("settling {}", path.display()))?;
         let bar = progress_bar(duration);
         let mut last_shown = 0u64;
         let result = sim.run_until(duration, |s| {
@@ -196,11 +195,10 @@ fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
 fn check(path: PathBuf) -> anyhow::Result<()> {
     let scene = Scene::load(&path)?;
     let s = &scene.solver;
-    let c = &scene.container;
-    let walls = sample_box_walls(c.min, c.max, s.spacing(), !c.open_top).len();
+    let (walls, offset) = container_walls(&scene);
     println!("{}: valid scene `{}`", path.display(), scene.name);
     println!("  fluid particles     {}", scene.fluid_particle_count());
-    println!("  boundary particles  {walls} (container walls)");
+    println!("  boundary particles  {} (container walls, {offset:.3e} m behind the interior)", walls.len());
     println!("  particle radius     {} m, support h = {} m", s.particle_radius, s.support_radius());
     println!("  speed of sound      {:.3} m/s", s.speed_of_sound);
     match scene.time_stepping {

@@ -12,6 +12,8 @@ pub struct Report {
     pub particles: Counts,
     pub solver: SolverSummary,
     pub steps: u64,
+    /// Steps of the damped run before t = 0 (`settle` in the scene).
+    pub settle_steps: u64,
     pub simulated_s: f64,
     pub dt_s: DtSummary,
     /// How many steps each condition set (`constant`, `velocity`, `force`, `acoustic`,
@@ -88,6 +90,7 @@ impl Report {
                 stiffness_pa: w.params.stiffness() as f64,
             },
             steps: sim.steps,
+            settle_steps: sim.settle_steps,
             simulated_s: sim.t,
             dt_s: DtSummary {
                 min: if sim.steps > 0 { st.min } else { 0.0 },

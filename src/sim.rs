@@ -93,11 +93,14 @@ pub struct Simulation {
     pub fluid_initial: usize,
     pub dt_stats: DtStats,
     pub phase_times: PhaseTimes,
+    /// Steps of the damped run before t = 0.
+    pub settle_steps: u64,
+    settling: bool,
 }
 
 impl Simulation {
     /// Builds the particles of `scene` and samples the probes at t = 0.
-    pub fn new(scene: &Scene) -> Simulation {
+    pub fn new(scene: &Scene) -> Result<Simulation, SimError> {
         let s = &scene.solver;
         let spacing = s.spacing();
         let h = s.support_radius();
@@ -134,15 +137,7 @@ impl Simulation {
         }
 
         let c = &scene.container;
-        // The wall sheet sits behind the interior surface so that fluid filling the
-        // nominal interior is at rest density next to it (see `wall_offset`).
-        let offset = wall_offset(&CubicSpline::new(h as Real), spacing as Real) as f64;
-        let (wall_min, wall_max) = (
-            [c.min[0] - offset, c.min[1] - offset, c.min[2] - offset],
-            [c.max[0] + offset, c.max[1] + offset, c.max[2] + offset],
-        );
-        let walls: Vec<Vec3> =
-            sample_box_walls(wall_min, wall_max, spacing, !c.open_top).into_iter().map(to_vec3).collect();
+        let (walls, offset) = container_walls(scene);
         // Fluid a particle radius past the wall sheet has leaked; above an open tank it
         // may splash up to the tank's height again before it counts as gone.
         let out = offset + s.particle_radius;
@@ -158,9 +153,8 @@ impl Simulation {
                 Stepper::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max }
             }
         };
-        let mut probes = ProbeSet::new(scene);
-        probes.sample_due(0.0, &world);
-        Simulation {
+        let probes = ProbeSet::new(scene);
+        let mut sim = Simulation {
             scene: scene.clone(),
             world,
             stepper,
@@ -170,7 +164,30 @@ impl Simulation {
             fluid_initial,
             dt_stats: DtStats::default(),
             phase_times: PhaseTimes::default(),
+            settle_steps: 0,
+            settling: false,
+        };
+        sim.settle()?;
+        sim.probes.sample_due(0.0, &sim.world);
+        Ok(sim)
+    }
+
+    /// The scene's damped run before t = 0, if any: each step scales velocities by
+    /// exp(-dt / damping_time); afterwards time, counters and timings start from zero.
+    fn settle(&mut self) -> Result<(), SimError> {
+        let Some(st) = self.scene.settle else { return Ok(()) };
+        self.settling = true;
+        while st.duration - self.t > 1e-9 {
+            let dt = self.step(st.duration - self.t)?;
+            self.world.scale_velocities((-dt / st.damping_time).exp() as Real);
         }
+        self.settling = false;
+        self.settle_steps = self.steps;
+        self.t = 0.0;
+        self.steps = 0;
+        self.dt_stats = DtStats::default();
+        self.phase_times = PhaseTimes::default();
+        Ok(())
     }
 
     /// One step, no longer than `max_dt`. Returns the step taken.
@@ -206,8 +223,10 @@ impl Simulation {
         if let Some(e) = st.limits.iter_mut().find(|e| e.0 == limit) {
             e.1 += 1;
         }
-        let (t, world, probes) = (self.t, &self.world, &mut self.probes);
-        pt.time(Phase::Probes, || probes.sample_due(t, world));
+        if !self.settling {
+            let (t, world, probes) = (self.t, &self.world, &mut self.probes);
+            pt.time(Phase::Probes, || probes.sample_due(t, world));
+        }
         Ok(dt)
     }
 
@@ -233,6 +252,20 @@ impl Simulation {
         }
         h.finish()
     }
+}
+
+/// Boundary particles of the scene's tank and how far behind its interior surface
+/// they lie: the wall sheet sits behind the surface so that fluid filling the nominal
+/// interior is at rest density next to it (see `wall_offset`).
+pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
+    let s = &scene.solver;
+    let c = &scene.container;
+    let spacing = s.spacing();
+    let offset = wall_offset(&CubicSpline::new(s.support_radius() as Real), spacing as Real) as f64;
+    let lo = [c.min[0] - offset, c.min[1] - offset, c.min[2] - offset];
+    let hi = [c.max[0] + offset, c.max[1] + offset, c.max[2] + offset];
+    let walls = sample_box_walls(lo, hi, spacing, !c.open_top).into_iter().map(to_vec3).collect();
+    (walls, offset)
 }
 
 fn to_vec3(p: [f64; 3]) -> Vec3 {

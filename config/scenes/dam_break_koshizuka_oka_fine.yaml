@@ -14,7 +14,7 @@ solver:
   support_radius_factor: 4.0
   speed_of_sound_m_s: auto
   viscosity_alpha: 0.02
-  boundary_friction: 0.0
+  boundary_friction: 0.5            # wall viscosity (Akinci's sigma): the floor is no-slip in the experiment
 time_stepping:
   mode: global_cfl
   lambda_v: 0.1

@@ -15,8 +15,8 @@ solver:
   support_radius_factor: 4.0
   rest_density_kg_m3: 1000.0
   speed_of_sound_m_s: auto
-  viscosity_alpha: 0.05
-  boundary_friction: 0.0
+  viscosity_alpha: 0.1
+  boundary_friction: 0.5            # wall viscosity: damps the sloshing of particles in the tank's vertical corners
   boundary_adhesion: 0.0
 time_stepping:
   mode: global_cfl
@@ -25,7 +25,7 @@ time_stepping:
   lambda_c: 0.2
   dt_min_s: 1.0e-7
   dt_max_s: 1.0e-3
-duration_s: 1.0
+duration_s: 0.3
 seed: 1
 probes:
   - name: floor_pressure
@@ -43,3 +43,7 @@ probes:
   - name: stats
     kind: fluid_stats
     rate_hz: 50
+# The lattice start is not an SPH equilibrium: settle it, damped, before t = 0.
+settle:
+  duration_s: 0.6
+  damping_time_s: 0.03

@@ -123,6 +123,15 @@ pub struct Scene {
     pub duration: f64,
     pub seed: u64,
     pub probes: Vec<Probe>,
+    /// A damped run before t = 0, if the scene asks for one.
+    pub settle: Option<Settle>,
+}
+
+/// Damped settling before t = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settle {
+    pub duration: f64,
+    pub damping_time: f64,
 }
 
 impl Scene {
@@ -399,6 +408,14 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         probes.push(Probe { name, rate_hz, kind });
     }
 
+    let settle = match &raw.settle {
+        None => None,
+        Some(st) => Some(Settle {
+            duration: c.positive("settle.duration_s", st.duration_s)?,
+            damping_time: c.positive("settle.damping_time_s", st.damping_time_s)?,
+        }),
+    };
+
     Ok(Scene {
         name: raw.name.unwrap_or_else(|| default_name.to_string()),
         gravity,
@@ -419,5 +436,6 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         duration,
         seed: raw.seed,
         probes,
+        settle,
     })
 }

@@ -25,6 +25,17 @@ pub struct RawScene {
     pub seed: u64,
     #[serde(default)]
     pub probes: Vec<RawProbe>,
+    /// Optional damped run before t = 0 that brings fluid meant to start at rest to
+    /// rest (its lattice start is not an SPH equilibrium).
+    pub settle: Option<RawSettle>,
+}
+
+/// A damped run before t = 0: velocities decay with time constant `damping_time_s`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSettle {
+    pub duration_s: f64,
+    pub damping_time_s: f64,
 }
 
 fn default_gravity() -> [f64; 3] {

@@ -166,6 +166,11 @@ impl FluidWorld {
         );
     }
 
+    /// Multiplies every velocity by `factor` (damping while settling).
+    pub fn scale_velocities(&mut self, factor: Real) {
+        self.fluid.v.par_iter_mut().for_each(|v| *v *= factor);
+    }
+
     /// Largest particle speed (exact for any thread count: max is associative).
     pub fn max_speed(&self) -> Real {
         self.fluid.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, Real::max)

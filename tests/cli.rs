@@ -1,0 +1,173 @@
+//! The command line as a user meets it: bad scene input exits with status 2 and says
+//! which file, which field and what is wrong; good input runs and writes a report.
+
+mod common;
+use common::repo_path;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn fluidrig(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluidrig")).args(args).output().expect("binary runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fluidrig-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+const GOOD: &str = r#"
+name: tiny
+container: { size_m: [0.1, 0.02, 0.1] }
+fluid_blocks:
+  - { min_m: [0.0, 0.0, 0.0], max_m: [0.04, 0.02, 0.04] }
+solver: { particle_radius_m: 0.0025 }
+time_stepping: { mode: global_cfl, dt_min_s: 1.0e-7, dt_max_s: 1.0e-3 }
+duration_s: 0.01
+probes:
+  - { kind: surge_front, axis: x }
+  - { kind: fluid_stats, rate_hz: 500 }
+"#;
+
+/// Writes `text` as a scene, runs `check` and `simulate` on it, expects status 2 and
+/// every one of `needles` in the message.
+fn expect_rejected(case: &str, text: &str, needles: &[&str]) {
+    let dir = temp_dir(case);
+    let path = dir.join(format!("{case}.yaml"));
+    std::fs::write(&path, text).expect("write scene");
+    let p = path.to_str().expect("utf8 path");
+    for cmd in ["check", "simulate"] {
+        let out = fluidrig(&[cmd, p]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{case}: `{cmd}` exits 2; stderr: {err}");
+        assert!(err.contains(p), "{case}: message names the file: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{case}: message contains `{n}`: {err}");
+        }
+    }
+}
+
+#[test]
+fn good_scene_checks_and_runs_with_a_report() {
+    let dir = temp_dir("good");
+    let scene = dir.join("good.yaml");
+    std::fs::write(&scene, GOOD).expect("write");
+    let out = fluidrig(&["check", scene.to_str().expect("utf8")]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("fluid particles     256"));
+
+    let report = dir.join("report.json");
+    let out = fluidrig(&["simulate", scene.to_str().expect("utf8"), "--report", report.to_str().expect("utf8"), "--threads", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    assert_eq!(r["particles"]["fluid"], 256);
+    assert!(r["particles"]["boundary"].as_u64().expect("count") > 0);
+    assert!((r["simulated_s"].as_f64().expect("t") - 0.01).abs() < 1e-9);
+    for k in ["min", "mean", "max"] {
+        assert!(r["dt_s"][k].as_f64().expect("dt") > 0.0);
+    }
+    for phase in ["forces", "neighbours", "density", "integrate"] {
+        assert!(r["timing"]["phases_s"][phase].as_f64().is_some(), "phase {phase} timed");
+    }
+    let probes = r["probes"].as_array().expect("probes");
+    assert_eq!(probes.len(), 2);
+    let stats = &probes[1];
+    assert_eq!(stats["kind"], "fluid_stats");
+    // 500 Hz over 0.01 s: t = 0, 0.002, ..., 0.01.
+    assert_eq!(stats["t"].as_array().expect("t").len(), 6);
+    assert!(stats["value"][0]["mean_density_error"].as_f64().is_some());
+}
+
+#[test]
+fn duration_flag_overrides_the_scene() {
+    let dir = temp_dir("duration");
+    let scene = dir.join("s.yaml");
+    std::fs::write(&scene, GOOD).expect("write");
+    let report = dir.join("r.json");
+    let out = fluidrig(&["simulate", scene.to_str().expect("utf8"), "--duration", "0.002", "--report", report.to_str().expect("utf8")]);
+    assert!(out.status.success());
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    assert!((r["simulated_s"].as_f64().expect("t") - 0.002).abs() < 1e-9);
+}
+
+#[test]
+fn unknown_field_is_rejected() {
+    let text = GOOD.replace("particle_radius_m: 0.0025", "particle_radius_m: 0.0025, particle_radious: 1");
+    expect_rejected("unknown", &text, &["solver", "unknown field `particle_radious`", "line"]);
+}
+
+#[test]
+fn negative_radius_is_rejected() {
+    let text = GOOD.replace("particle_radius_m: 0.0025", "particle_radius_m: -0.0025");
+    expect_rejected("negative", &text, &["solver.particle_radius_m", "must be positive", "-0.0025"]);
+}
+
+#[test]
+fn fluid_block_outside_the_tank_is_rejected() {
+    let text = GOOD.replace("max_m: [0.04, 0.02, 0.04]", "max_m: [0.14, 0.02, 0.04]");
+    expect_rejected("outside", &text, &["fluid_blocks[0]", "outside the container along x"]);
+}
+
+#[test]
+fn block_with_zero_particles_is_rejected() {
+    let text = GOOD.replace("max_m: [0.04, 0.02, 0.04]", "max_m: [0.004, 0.02, 0.04]");
+    expect_rejected("zero", &text, &["fluid_blocks[0]", "holds no particle"]);
+}
+
+#[test]
+fn no_fluid_block_is_rejected() {
+    let text = GOOD.replace(
+        "fluid_blocks:\n  - { min_m: [0.0, 0.0, 0.0], max_m: [0.04, 0.02, 0.04] }",
+        "fluid_blocks: []",
+    );
+    expect_rejected("empty", &text, &["fluid_blocks", "at least one fluid block"]);
+}
+
+#[test]
+fn nan_is_rejected() {
+    let text = GOOD.replace("size_m: [0.1, 0.02, 0.1]", "size_m: [0.1, .nan, 0.1]");
+    expect_rejected("nan", &text, &["container.size_m[1]", "finite"]);
+}
+
+#[test]
+fn a_file_that_is_not_yaml_is_rejected() {
+    expect_rejected("notyaml", "container: [unclosed\n  : : {", &["line"]);
+}
+
+#[test]
+fn missing_file_is_an_input_error() {
+    let out = fluidrig(&["check", "/nonexistent/scene.yaml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/scene.yaml"));
+}
+
+#[test]
+fn bad_flags_exit_2() {
+    let scene = repo_path("config/scenes/hydrostatic.yaml");
+    let s = scene.to_str().expect("utf8");
+    for args in [
+        vec!["simulate", s, "--threads", "0"],
+        vec!["simulate", s, "--duration", "-1"],
+        vec!["simulate", s, "--duration", "soon"],
+        vec!["simulate"],
+        vec!["frobnicate"],
+    ] {
+        let out = fluidrig(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+#[test]
+fn every_shipped_scene_is_valid() {
+    let dir = repo_path("config/scenes");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("scenes dir") {
+        let p = e.expect("entry").path();
+        if p.extension().and_then(|x| x.to_str()) == Some("yaml") {
+            let out = fluidrig(&["check", p.to_str().expect("utf8")]);
+            assert!(out.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&out.stderr));
+            n += 1;
+        }
+    }
+    assert!(n >= 6, "small and fine variants of three scenes, found {n}");
+}

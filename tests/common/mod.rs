@@ -1,0 +1,55 @@
+//! Helpers shared by the physics tests.
+#![allow(dead_code)]
+
+use fluidrig::probes::{ProbeSeries, ProbeValues};
+use fluidrig::scene::Scene;
+use fluidrig::sim::Simulation;
+use std::path::PathBuf;
+
+/// A path inside the repository.
+pub fn repo_path(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// Loads a shipped scene and runs it to its duration.
+pub fn run_scene(rel: &str) -> Simulation {
+    let scene = Scene::load(&repo_path(rel)).expect("shipped scene is valid");
+    let mut sim = Simulation::new(&scene).expect("settles");
+    sim.run_until(scene.duration, |_| {}).expect("runs without blow-up");
+    sim
+}
+
+/// The series of the probe named `name`.
+pub fn probe<'a>(series: &'a [ProbeSeries], name: &str) -> &'a ProbeSeries {
+    series.iter().find(|s| s.name == name).unwrap_or_else(|| panic!("probe {name} in the scene"))
+}
+
+/// The numbers of a scalar probe.
+pub fn scalars(s: &ProbeSeries) -> &[f64] {
+    match &s.value {
+        ProbeValues::Scalar(v) => v,
+        ProbeValues::Stats(_) => panic!("{} is not a scalar probe", s.name),
+    }
+}
+
+/// (T, value) rows of a CSV of experimental data: comment lines start with '#', the
+/// first other line is the header.
+pub fn read_csv(rel: &str) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(repo_path(rel)).expect("data file");
+    text.lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| {
+            let mut it = l.split(',').map(|x| x.trim().parse::<f64>().expect("number"));
+            (it.next().expect("T"), it.next().expect("value"))
+        })
+        .collect()
+}
+
+/// Linear interpolation of the samples (t, v) at time `tq`.
+pub fn interpolate(t: &[f64], v: &[f64], tq: f64) -> f64 {
+    let i = t.partition_point(|&x| x <= tq);
+    assert!(i > 0 && i < t.len(), "{tq} inside the sampled range [{}, {}]", t[0], t[t.len() - 1]);
+    let w = (tq - t[i - 1]) / (t[i] - t[i - 1]);
+    v[i - 1] * (1.0 - w) + v[i] * w
+}
