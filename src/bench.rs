@@ -43,7 +43,7 @@ pub fn speed(sizes: &[usize], steps: usize, json: Option<&Path>) -> anyhow::Resu
     let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
     let threads = rayon::current_num_threads();
     let mut rows = Vec::new();
-    println!("dam break (Koshizuka & Oka, 3D, depth L), WCSPH + Akinci boundaries, {threads} threads, {steps} steps");
+    println!("dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {threads} threads, {steps} steps");
     println!(
         "{:>9} {:>9} {:>10} {:>7} {:>9} {:>10}  phases (% of step)",
         "fluid", "boundary", "radius_m", "neigh", "ms/step", "us/p-step"
