@@ -64,10 +64,8 @@ pub fn speed(sizes: &[usize], steps: usize, json: Option<&Path>) -> anyhow::Resu
         let wall = t0.elapsed().as_secs_f64();
         let n = sim.world.fluid.len();
         let total = sim.phase_times.total().max(1e-12);
-        let phase_percent: Vec<(String, f64)> = Phase::ALL
-            .iter()
-            .map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / total))
-            .collect();
+        let phase_percent: Vec<(String, f64)> =
+            Phase::ALL.iter().map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / total)).collect();
         let row = SpeedRow {
             fluid_particles: n,
             boundary_particles: sim.world.boundary.len(),

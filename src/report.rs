@@ -68,11 +68,8 @@ impl Report {
         let steps = sim.steps.max(1) as f64;
         let phases_s: BTreeMap<String, f64> =
             Phase::ALL.iter().map(|p| (p.name().to_string(), sim.phase_times.0[*p as usize])).collect();
-        let stepping: f64 = Phase::ALL
-            .iter()
-            .filter(|p| **p != Phase::Probes)
-            .map(|p| sim.phase_times.0[*p as usize])
-            .sum();
+        let stepping: f64 =
+            Phase::ALL.iter().filter(|p| **p != Phase::Probes).map(|p| sim.phase_times.0[*p as usize]).sum();
         let particles = ((sim.fluid_initial + w.fluid.len()) as f64 / 2.0).max(1.0);
         Report {
             scene: sim.scene.name.clone(),
@@ -92,20 +89,11 @@ impl Report {
             steps: sim.steps,
             settle_steps: sim.settle_steps,
             simulated_s: sim.t,
-            dt_s: DtSummary {
-                min: if sim.steps > 0 { st.min } else { 0.0 },
-                mean: st.sum / steps,
-                max: st.max,
-            },
+            dt_s: DtSummary { min: if sim.steps > 0 { st.min } else { 0.0 }, mean: st.sum / steps, max: st.max },
             dt_limits: st.limits.iter().map(|(l, n)| (l.name().to_string(), *n)).collect(),
             state_hash: format!("{:016x}", sim.state_hash()),
             probes: sim.probes.series(),
-            timing: Timing {
-                threads,
-                wall_s,
-                phases_s,
-                us_per_particle_step: stepping * 1e6 / (steps * particles),
-            },
+            timing: Timing { threads, wall_s, phases_s, us_per_particle_step: stepping * 1e6 / (steps * particles) },
         }
     }
 }

@@ -57,7 +57,14 @@ fn good_scene_checks_and_runs_with_a_report() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("fluid particles     256"));
 
     let report = dir.join("report.json");
-    let out = fluidrig(&["simulate", scene.to_str().expect("utf8"), "--report", report.to_str().expect("utf8"), "--threads", "1"]);
+    let out = fluidrig(&[
+        "simulate",
+        scene.to_str().expect("utf8"),
+        "--report",
+        report.to_str().expect("utf8"),
+        "--threads",
+        "1",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
     assert_eq!(r["particles"]["fluid"], 256);
@@ -84,7 +91,14 @@ fn duration_flag_overrides_the_scene() {
     let scene = dir.join("s.yaml");
     std::fs::write(&scene, GOOD).expect("write");
     let report = dir.join("r.json");
-    let out = fluidrig(&["simulate", scene.to_str().expect("utf8"), "--duration", "0.002", "--report", report.to_str().expect("utf8")]);
+    let out = fluidrig(&[
+        "simulate",
+        scene.to_str().expect("utf8"),
+        "--duration",
+        "0.002",
+        "--report",
+        report.to_str().expect("utf8"),
+    ]);
     assert!(out.status.success());
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
     assert!((r["simulated_s"].as_f64().expect("t") - 0.002).abs() < 1e-9);
@@ -116,10 +130,8 @@ fn block_with_zero_particles_is_rejected() {
 
 #[test]
 fn no_fluid_block_is_rejected() {
-    let text = GOOD.replace(
-        "fluid_blocks:\n  - { min_m: [0.0, 0.0, 0.0], max_m: [0.04, 0.02, 0.04] }",
-        "fluid_blocks: []",
-    );
+    let text =
+        GOOD.replace("fluid_blocks:\n  - { min_m: [0.0, 0.0, 0.0], max_m: [0.04, 0.02, 0.04] }", "fluid_blocks: []");
     expect_rejected("empty", &text, &["fluid_blocks", "at least one fluid block"]);
 }
 

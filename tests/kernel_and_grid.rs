@@ -35,15 +35,17 @@ fn kernel_gradient_is_antisymmetric_and_matches_the_derivative() {
     let k = CubicSpline::new(h);
     let mut rng = SplitMix64::new(7);
     for _ in 0..1000 {
-        let d = Vec3::new(rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5) * h * 2.2;
+        let d =
+            Vec3::new(rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5) * h * 2.2;
         let r = d.norm();
         let g = k.grad(d, r);
         let g_neg = k.grad(-d, r);
         assert_eq!(g, -g_neg, "grad W(-x) = -grad W(x) exactly");
-        // Central difference along d: error O(eps^2); 1e-3 of the kernel's largest slope
-        // leaves room for f32 rounding.
-        if r > 1e-3 * h && (r - h).abs() > 1e-3 * h && (r - 0.5 * h).abs() > 1e-3 * h {
-            let eps = 1e-4 * h;
+        // Central difference along d, eps = 1e-3 h: its truncation error is ~1e-6 of the
+        // kernel's slope scale and f32 rounding ~3e-5, far inside the 1e-3 asserted. The
+        // kinks at q = 1/2 and q = 1 (the third derivative jumps there) stay 2 eps away.
+        if r > 2e-3 * h && (r - h).abs() > 2e-3 * h && (r - 0.5 * h).abs() > 2e-3 * h {
+            let eps = 1e-3 * h;
             let fd = (k.w(r + eps) - k.w(r - eps)) / (2.0 * eps);
             let along = g.dot(&d) / r;
             let scale = k.w_zero() / h;
@@ -54,29 +56,31 @@ fn kernel_gradient_is_antisymmetric_and_matches_the_derivative() {
 
 fn brute_force(x: &[Vec3], h: f32) -> Vec<BTreeSet<u32>> {
     (0..x.len())
-        .map(|i| {
-            (0..x.len())
-                .filter(|&j| j != i && (x[i] - x[j]).norm_squared() < h * h)
-                .map(|j| j as u32)
-                .collect()
-        })
+        .map(|i| (0..x.len()).filter(|&j| j != i && (x[i] - x[j]).norm_squared() < h * h).map(|j| j as u32).collect())
         .collect()
 }
 
-fn grid_lists(x: &[Vec3], bx: &[Vec3], lo: Vec3, hi: Vec3, h: f32) -> (Vec<Vec3>, Vec<u32>, NeighbourLists, Vec<Vec3>) {
-    let mut grid = Grid::new(lo, hi, h);
+fn grid_lists(
+    x: &[Vec3],
+    bx: &[Vec3],
+    lo: Vec3,
+    hi: Vec3,
+    h: f32,
+    reach: usize,
+) -> (Vec<Vec3>, NeighbourLists, Vec<Vec3>) {
+    let mut grid = Grid::new(lo, hi, h, reach);
     let keys: Vec<u32> = x.iter().map(|p| grid.cell_of(p)).collect();
     let mut order = Vec::new();
     grid.sort(&keys, &mut order);
     let sorted: Vec<Vec3> = order.iter().map(|&i| x[i as usize]).collect();
-    let mut bgrid = Grid::new(lo, hi, h);
+    let mut bgrid = Grid::new(lo, hi, h, reach);
     let bkeys: Vec<u32> = bx.iter().map(|p| bgrid.cell_of(p)).collect();
     let mut border = Vec::new();
     bgrid.sort(&bkeys, &mut border);
     let bsorted: Vec<Vec3> = border.iter().map(|&i| bx[i as usize]).collect();
     let mut lists = NeighbourLists::default();
     lists.build(&sorted, &grid, &bsorted, &bgrid, h);
-    (sorted, order, lists, bsorted)
+    (sorted, lists, bsorted)
 }
 
 #[test]
@@ -101,27 +105,29 @@ fn grid_search_equals_brute_force_on_random_clouds_and_cell_edges() {
     x.push(Vec3::new(1.07, 0.61, 0.55));
     let bx: Vec<Vec3> = (0..500).map(|_| Vec3::new(rng.next_f64() as f32, 0.6 * rng.next_f64() as f32, 0.0)).collect();
 
-    let (sorted, _, lists, bsorted) = grid_lists(&x, &bx, lo, hi, h);
-    let expect = brute_force(&sorted, h);
-    let mut pairs = 0;
-    for i in 0..sorted.len() {
-        let got: BTreeSet<u32> = lists.fluid_of(i).iter().copied().collect();
-        assert_eq!(got.len(), lists.fluid_of(i).len(), "no duplicates");
-        assert_eq!(got, expect[i], "fluid neighbours of particle {i} at {:?}", sorted[i]);
-        pairs += got.len();
-        let blk = &lists.blocks[i / fluidrig::sph::neighbours::BLOCK];
-        let gotb: BTreeSet<u32> = blk.bnd_of(i % fluidrig::sph::neighbours::BLOCK).iter().copied().collect();
-        let expb: BTreeSet<u32> = (0..bsorted.len() as u32)
-            .filter(|&k| (sorted[i] - bsorted[k as usize]).norm_squared() < h * h)
-            .collect();
-        assert_eq!(gotb, expb, "boundary neighbours of particle {i}");
+    for reach in [1, 2, 3] {
+        let (sorted, lists, bsorted) = grid_lists(&x, &bx, lo, hi, h, reach);
+        let expect = brute_force(&sorted, h);
+        let mut pairs = 0;
+        for i in 0..sorted.len() {
+            let got: BTreeSet<u32> = lists.fluid_of(i).iter().copied().collect();
+            assert_eq!(got.len(), lists.fluid_of(i).len(), "no duplicates");
+            assert_eq!(got, expect[i], "reach {reach}: fluid neighbours of particle {i} at {:?}", sorted[i]);
+            pairs += got.len();
+            let blk = &lists.blocks[i / fluidrig::sph::neighbours::BLOCK];
+            let gotb: BTreeSet<u32> = blk.bnd_of(i % fluidrig::sph::neighbours::BLOCK).iter().copied().collect();
+            let expb: BTreeSet<u32> = (0..bsorted.len() as u32)
+                .filter(|&k| (sorted[i] - bsorted[k as usize]).norm_squared() < h * h)
+                .collect();
+            assert_eq!(gotb, expb, "boundary neighbours of particle {i}");
+        }
+        assert!(pairs > 10_000, "the cloud is dense enough to test something ({pairs} pairs)");
     }
-    assert!(pairs > 10_000, "the cloud is dense enough to test something ({pairs} pairs)");
 }
 
 #[test]
 fn sort_is_stable_and_drops_marked_particles() {
-    let mut grid = Grid::new(Vec3::zeros(), Vec3::repeat(1.0), 0.5);
+    let mut grid = Grid::new(Vec3::zeros(), Vec3::repeat(1.0), 0.5, 1);
     let x = [Vec3::new(0.9, 0.1, 0.1), Vec3::new(0.1, 0.1, 0.1), Vec3::new(0.8, 0.2, 0.1), Vec3::new(0.2, 0.2, 0.2)];
     let mut keys: Vec<u32> = x.iter().map(|p| grid.cell_of(p)).collect();
     keys[3] = DROP;

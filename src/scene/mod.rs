@@ -153,10 +153,8 @@ impl Scene {
         let raw: RawScene = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            let loc = inner
-                .location()
-                .map(|l| format!(" (line {}, column {})", l.line(), l.column()))
-                .unwrap_or_default();
+            let loc =
+                inner.location().map(|l| format!(" (line {}, column {})", l.line(), l.column())).unwrap_or_default();
             SceneError {
                 file: file.to_string(),
                 field: if path == "." || path.is_empty() { "(file)".into() } else { path },
@@ -249,13 +247,8 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         2.0,
         "the kappa of Akinci 2012 for p < 0; 2 is the mirrored pressure",
     )?;
-    let jitter = c.in_range(
-        "solver.initial_jitter",
-        s.initial_jitter,
-        0.0,
-        0.5,
-        "a fraction of the particle radius",
-    )?;
+    let jitter =
+        c.in_range("solver.initial_jitter", s.initial_jitter, 0.0, 0.5, "a fraction of the particle radius")?;
     let sound_factor = c.positive("solver.speed_of_sound_factor", s.speed_of_sound_factor)?;
 
     let size = c.finite3("container.size_m", raw.container.size_m)?;
@@ -287,10 +280,9 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         let velocity = c.finite3(&format!("{f}.velocity_m_s"), b.velocity_m_s)?;
         for a in 0..3 {
             if max[a] <= min[a] {
-                return Err(c.err(
-                    format!("{f}.max_m[{a}]"),
-                    format!("must exceed min_m[{a}] = {}, got {}", min[a], max[a]),
-                ));
+                return Err(
+                    c.err(format!("{f}.max_m[{a}]"), format!("must exceed min_m[{a}] = {}, got {}", min[a], max[a]))
+                );
             }
             if min[a] < container.min[a] - tol || max[a] > container.max[a] + tol {
                 return Err(c.err(
@@ -330,10 +322,8 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
             // fastest fluid expected is a fall through the scene's height, or the
             // fastest initial block.
             let v_fall = (2.0 * g * height).sqrt();
-            let v_init = fluid_blocks
-                .iter()
-                .map(|b| (b.velocity.iter().map(|x| x * x).sum::<f64>()).sqrt())
-                .fold(0.0, f64::max);
+            let v_init =
+                fluid_blocks.iter().map(|b| (b.velocity.iter().map(|x| x * x).sum::<f64>()).sqrt()).fold(0.0, f64::max);
             let v = v_fall.max(v_init);
             if v <= 0.0 {
                 return Err(c.err(
@@ -346,9 +336,7 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
     };
 
     let time_stepping = match raw.time_stepping {
-        RawTimeStepping::Constant { dt_s } => {
-            TimeStepping::Constant { dt: c.positive("time_stepping.dt_s", dt_s)? }
-        }
+        RawTimeStepping::Constant { dt_s } => TimeStepping::Constant { dt: c.positive("time_stepping.dt_s", dt_s)? },
         RawTimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min_s, dt_max_s } => {
             let lv = c.in_range("time_stepping.lambda_v", lambda_v, 1e-4, 1.0, "a CFL number")?;
             let lf = c.in_range("time_stepping.lambda_f", lambda_f, 1e-4, 1.0, "a CFL number")?;
@@ -356,10 +344,9 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
             let dt_min = c.positive("time_stepping.dt_min_s", dt_min_s)?;
             let dt_max = c.positive("time_stepping.dt_max_s", dt_max_s)?;
             if dt_min > dt_max {
-                return Err(c.err(
-                    "time_stepping.dt_min_s",
-                    format!("must not exceed dt_max_s = {dt_max}, got {dt_min}"),
-                ));
+                return Err(
+                    c.err("time_stepping.dt_min_s", format!("must not exceed dt_max_s = {dt_max}, got {dt_min}"))
+                );
             }
             TimeStepping::GlobalCfl { lambda_v: lv, lambda_f: lf, lambda_c: lc, dt_min, dt_max }
         }
@@ -378,10 +365,7 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
                 if x < container.min[a] - tol || x > container.max[a] + tol {
                     return Err(c.err(
                         format!("{f}.{field}[{k}]"),
-                        format!(
-                            "lies outside the container: {x} not in [{}, {}]",
-                            container.min[a], container.max[a]
-                        ),
+                        format!("lies outside the container: {x} not in [{}, {}]", container.min[a], container.max[a]),
                     ));
                 }
             }

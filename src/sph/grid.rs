@@ -1,10 +1,12 @@
-//! Uniform grid of cell size h over a fixed domain, with particles sorted by cell.
+//! Uniform grid over a fixed domain, with particles sorted by cell.
 //!
-//! Cells are numbered x fastest, so the three cells x-1, x, x+1 of a row are one
-//! contiguous range of sorted particles: a query visits 9 ranges, not 27 cells.
+//! Cells are h / `reach` wide and numbered x fastest, so the cells x-reach..=x+reach of a
+//! row are one contiguous range of sorted particles: a query visits (2 reach + 1)^2
+//! ranges. Cells of h/2 (reach 2) scan a (2.5 h)^3 box instead of the (3 h)^3 of cells
+//! of h: 42 % fewer candidate pairs for 25 ranges instead of 9.
 //! Positions outside the domain are clamped to its border cells; clamping is
-//! 1-Lipschitz per axis, so two points closer than h still land in adjacent cells
-//! and no neighbour is lost.
+//! 1-Lipschitz per axis, so two points closer than h are still at most `reach` cells
+//! apart and no neighbour is lost.
 
 use super::Vec3;
 use std::ops::Range;
@@ -17,20 +19,24 @@ pub const DROP: u32 = u32::MAX;
 pub struct Grid {
     origin: Vec3,
     inv_cell: f32,
+    reach: usize,
     dims: [usize; 3],
     /// `cell_start[c]..cell_start[c + 1]` are the sorted particles of cell c.
     cell_start: Vec<u32>,
 }
 
 impl Grid {
-    /// A grid covering `min..max` with cubic cells of side `cell`.
-    pub fn new(min: Vec3, max: Vec3, cell: f32) -> Grid {
+    /// A grid covering `min..max` for neighbours closer than `h`, with cubic cells of
+    /// side h / `reach`.
+    pub fn new(min: Vec3, max: Vec3, h: f32, reach: usize) -> Grid {
+        let reach = reach.max(1);
+        let cell = h / reach as f32;
         let mut dims = [1usize; 3];
         for a in 0..3 {
             dims[a] = (((max[a] - min[a]) / cell).ceil() as usize).max(1);
         }
         let n = dims[0] * dims[1] * dims[2];
-        Grid { origin: min, inv_cell: 1.0 / cell, dims, cell_start: vec![0; n + 1] }
+        Grid { origin: min, inv_cell: 1.0 / cell, reach, dims, cell_start: vec![0; n + 1] }
     }
 
     /// Number of cells along each axis.
@@ -89,15 +95,16 @@ impl Grid {
         }
     }
 
-    /// Calls `f` with each of the (up to 9) contiguous ranges of sorted particles in the
-    /// 27 cells around `p`.
+    /// Calls `f` with each contiguous range of sorted particles in the cells within
+    /// `reach` of `p`'s cell: every particle closer than h to `p` is in one of them.
     #[inline(always)]
     pub fn for_each_range(&self, p: &Vec3, mut f: impl FnMut(Range<usize>)) {
         let c = self.cell_coords(p);
-        let x0 = c[0].saturating_sub(1);
-        let x1 = (c[0] + 1).min(self.dims[0] - 1);
-        for z in c[2].saturating_sub(1)..=(c[2] + 1).min(self.dims[2] - 1) {
-            for y in c[1].saturating_sub(1)..=(c[1] + 1).min(self.dims[1] - 1) {
+        let r = self.reach;
+        let x0 = c[0].saturating_sub(r);
+        let x1 = (c[0] + r).min(self.dims[0] - 1);
+        for z in c[2].saturating_sub(r)..=(c[2] + r).min(self.dims[2] - 1) {
+            for y in c[1].saturating_sub(r)..=(c[1] + r).min(self.dims[1] - 1) {
                 let s = self.cell_start[self.linear(x0, y, z)] as usize;
                 let e = self.cell_start[self.linear(x1, y, z) + 1] as usize;
                 if e > s {
@@ -107,14 +114,15 @@ impl Grid {
         }
     }
 
-    /// Calls `f` with the ranges of every cell within one cell of `(x, y)` horizontally,
-    /// over the whole height of the grid.
+    /// Calls `f` with the ranges of every cell within `reach` cells of `(x, y)`
+    /// horizontally, over the whole height of the grid.
     pub fn for_each_column_range(&self, p: &Vec3, mut f: impl FnMut(Range<usize>)) {
         let c = self.cell_coords(p);
-        let x0 = c[0].saturating_sub(1);
-        let x1 = (c[0] + 1).min(self.dims[0] - 1);
+        let r = self.reach;
+        let x0 = c[0].saturating_sub(r);
+        let x1 = (c[0] + r).min(self.dims[0] - 1);
         for z in 0..self.dims[2] {
-            for y in c[1].saturating_sub(1)..=(c[1] + 1).min(self.dims[1] - 1) {
+            for y in c[1].saturating_sub(r)..=(c[1] + r).min(self.dims[1] - 1) {
                 let s = self.cell_start[self.linear(x0, y, z)] as usize;
                 let e = self.cell_start[self.linear(x1, y, z) + 1] as usize;
                 if e > s {

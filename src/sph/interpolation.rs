@@ -116,9 +116,7 @@ impl FluidWorld {
         let m = self.params.mass as f64;
         let err = |i: usize| f.rho[i] as f64 / rho0 - 1.0;
         let denom = n.max(1) as f64;
-        let max_f = |g: &(dyn Fn(usize) -> f64 + Sync)| {
-            (0..n).into_par_iter().map(g).reduce(|| 0.0, f64::max)
-        };
+        let max_f = |g: &(dyn Fn(usize) -> f64 + Sync)| (0..n).into_par_iter().map(g).reduce(|| 0.0, f64::max);
         let nan_count = (0..n).into_par_iter().filter(|&i| !f.is_finite_at(i)).count() as u64;
         FluidStats {
             mean_density_error: deterministic_sum(n, |i| err(i).abs()) / denom,

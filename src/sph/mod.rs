@@ -15,6 +15,9 @@ use neighbours::NeighbourLists;
 use rayon::prelude::*;
 pub use wcsph::WcsphParams;
 
+/// Grid cells per support radius (see [`grid`]).
+pub const GRID_REACH: usize = 2;
+
 /// Scalar type of particle data.
 pub type Real = f32;
 /// 3-vector of particle data.
@@ -45,9 +48,7 @@ impl FluidParticles {
     /// Whether particle `i` has a finite position, velocity and density.
     #[inline]
     pub fn is_finite_at(&self, i: usize) -> bool {
-        self.x[i].iter().all(|c| c.is_finite())
-            && self.v[i].iter().all(|c| c.is_finite())
-            && self.rho[i].is_finite()
+        self.x[i].iter().all(|c| c.is_finite()) && self.v[i].iter().all(|c| c.is_finite()) && self.rho[i].is_finite()
     }
     fn permute(&mut self, order: &[u32]) {
         fn gather<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
@@ -93,7 +94,7 @@ impl FluidWorld {
         let h = params.h;
         let kernel = CubicSpline::new(h);
         let margin = Vec3::repeat(h);
-        let grid = Grid::new(domain_min - margin, domain_max + margin, h);
+        let grid = Grid::new(domain_min - margin, domain_max + margin, h, GRID_REACH);
         let boundary = BoundaryParticles::new(boundary_points, grid.clone(), &kernel, params.rho0);
         let n = x.len();
         let fluid = FluidParticles {

@@ -109,48 +109,42 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
     let c = prm.sound_speed;
     let (x, v, rho, p) = (&w.fluid.x, &w.fluid.v, &w.fluid.rho, &w.fluid.p);
     let (bx, bv, psi) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi);
-    w.fluid.a.par_chunks_mut(BLOCK).zip(w.lists.blocks.par_iter()).enumerate().for_each(
-        |(b, (acc, blk))| {
-            for l in 0..acc.len() {
-                let i = b * BLOCK + l;
-                let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-                let p_raw = p[i];
-                let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
-                let mut a = Vec3::zeros();
-                for &j in blk.fluid_of(l) {
-                    let j = j as usize;
-                    let d = xi - x[j];
-                    let r2 = d.norm_squared();
-                    let r = r2.sqrt();
-                    let rhoj = rho[j];
-                    let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
-                    let vd = (vi - v[j]).dot(&d);
-                    if vd < 0.0 {
-                        let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
-                        s += -nu * vd / (r2 + eps);
-                    }
-                    a -= k.grad(d, r) * (m * s);
+    w.fluid.a.par_chunks_mut(BLOCK).zip(w.lists.blocks.par_iter()).enumerate().for_each(|(b, (acc, blk))| {
+        for l in 0..acc.len() {
+            let i = b * BLOCK + l;
+            let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+            let p_raw = p[i];
+            let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
+            let mut a = Vec3::zeros();
+            for &j in blk.fluid_of(l) {
+                let j = j as usize;
+                let d = xi - x[j];
+                let r2 = d.norm_squared();
+                let r = r2.sqrt();
+                let rhoj = rho[j];
+                let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
+                let vd = (vi - v[j]).dot(&d);
+                if vd < 0.0 {
+                    let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
+                    s += -nu * vd / (r2 + eps);
                 }
-                let kappa_p = if p_raw >= 0.0 {
-                    2.0 * p_raw / (rhoi * rhoi)
-                } else {
-                    prm.adhesion * p_raw / (rhoi * rhoi)
-                };
-                let nu_b = prm.friction * h * c / (2.0 * rhoi);
-                for &kk in blk.bnd_of(l) {
-                    let kk = kk as usize;
-                    let d = xi - bx[kk];
-                    let r2 = d.norm_squared();
-                    let r = r2.sqrt();
-                    let mut s = kappa_p;
-                    let vd = (vi - bv[kk]).dot(&d);
-                    if vd < 0.0 {
-                        s += -nu_b * vd / (r2 + eps);
-                    }
-                    a -= k.grad(d, r) * (psi[kk] * s);
-                }
-                acc[l] = a + prm.gravity;
+                a -= k.grad(d, r) * (m * s);
             }
-        },
-    );
+            let kappa_p = if p_raw >= 0.0 { 2.0 * p_raw / (rhoi * rhoi) } else { prm.adhesion * p_raw / (rhoi * rhoi) };
+            let nu_b = prm.friction * h * c / (2.0 * rhoi);
+            for &kk in blk.bnd_of(l) {
+                let kk = kk as usize;
+                let d = xi - bx[kk];
+                let r2 = d.norm_squared();
+                let r = r2.sqrt();
+                let mut s = kappa_p;
+                let vd = (vi - bv[kk]).dot(&d);
+                if vd < 0.0 {
+                    s += -nu_b * vd / (r2 + eps);
+                }
+                a -= k.grad(d, r) * (psi[kk] * s);
+            }
+            acc[l] = a + prm.gravity;
+        }
+    });
 }

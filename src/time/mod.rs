@@ -19,14 +19,8 @@ pub enum DtLimit {
 
 impl DtLimit {
     /// All limits, in report order.
-    pub const ALL: [DtLimit; 6] = [
-        DtLimit::Constant,
-        DtLimit::Velocity,
-        DtLimit::Force,
-        DtLimit::Acoustic,
-        DtLimit::DtMax,
-        DtLimit::DtMin,
-    ];
+    pub const ALL: [DtLimit; 6] =
+        [DtLimit::Constant, DtLimit::Velocity, DtLimit::Force, DtLimit::Acoustic, DtLimit::DtMax, DtLimit::DtMin];
 
     /// Name in reports.
     pub fn name(self) -> &'static str {
@@ -61,9 +55,10 @@ impl Stepper {
                     (lambda_c * h / (c + v_max), DtLimit::Acoustic),
                     (dt_max, DtLimit::DtMax),
                 ];
-                let (dt, limit) = candidates
-                    .into_iter()
-                    .fold((f64::INFINITY, DtLimit::DtMax), |best, c| if c.0 < best.0 { c } else { best });
+                let (dt, limit) =
+                    candidates
+                        .into_iter()
+                        .fold((f64::INFINITY, DtLimit::DtMax), |best, c| if c.0 < best.0 { c } else { best });
                 if dt < dt_min {
                     (dt_min, DtLimit::DtMin)
                 } else {
