@@ -212,6 +212,27 @@ impl Simulation {
                 ),
             });
         }
+        // WCSPH assumes flow far slower than sound, and no particle may cross a large
+        // part of its neighbourhood in one step (the CFL bound; lambda_v = 0.1 keeps it
+        // to a tenth of h, so half of h is far past it). Either means the step was too
+        // large and the run is already wrong: caught here, before such particles tunnel
+        // through walls and vanish as "escaped".
+        let (v_max, c, h) = (w.max_speed() as f64, w.params.sound_speed as f64, w.params.h as f64);
+        if v_max > c || v_max * dt > 0.5 * h {
+            let what = if v_max > c {
+                format!("faster than the speed of sound {c:.3} m/s")
+            } else {
+                format!("{:.2} support radii in one step (CFL bound 0.5)", v_max * dt / h)
+            };
+            return Err(SimError::BlowUp {
+                step: self.steps + 1,
+                t: self.t + dt,
+                cause: format!(
+                    "a fluid particle moves at {v_max:.3} m/s, {what}; the step {dt:.3e} s is too large, \
+                     or the speed of sound too small, for this flow"
+                ),
+            });
+        }
         pt.time(Phase::Neighbours, || w.update_neighbours());
         pt.time(Phase::Density, || w.compute_densities());
         self.t += dt;

@@ -105,6 +105,21 @@ fn duration_flag_overrides_the_scene() {
 }
 
 #[test]
+fn a_blow_up_exits_1_and_names_the_step_and_writes_no_report() {
+    let dir = temp_dir("blowup");
+    let scene = dir.join("s.yaml");
+    let text =
+        GOOD.replace("{ mode: global_cfl, dt_min_s: 1.0e-7, dt_max_s: 1.0e-3 }", "{ mode: constant, dt_s: 5.0e-3 }");
+    std::fs::write(&scene, text).expect("write");
+    let report = dir.join("r.json");
+    let out = fluidrig(&["simulate", scene.to_str().expect("utf8"), "--report", report.to_str().expect("utf8")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("blow-up at step"), "{err}");
+    assert!(!report.exists(), "no report of a broken run");
+}
+
+#[test]
 fn unknown_field_is_rejected() {
     let text = GOOD.replace("particle_radius_m: 0.0025", "particle_radius_m: 0.0025, particle_radious: 1");
     expect_rejected("unknown", &text, &["solver", "unknown field `particle_radious`", "line"]);
