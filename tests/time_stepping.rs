@@ -53,7 +53,7 @@ fn blow_up_is_detected_with_the_step_and_the_cause() {
     let mut sim = Simulation::new(&scene).expect("sim");
     let err = sim.run_until(scene.duration, |_| {}).expect_err("an unstable step blows up");
     let SimError::BlowUp { step, t, ref cause } = err;
-    assert!(step >= 1 && step < 50, "caught within a few steps, at step {step}");
+    assert!((1..50).contains(&step), "caught within a few steps, at step {step}");
     assert!((t - step as f64 * 2.5e-3).abs() < 1e-9, "t names the step's end");
     let msg = err.to_string();
     assert!(msg.contains(&format!("step {step}")), "{msg}");

@@ -42,11 +42,7 @@ impl FluidBlock {
     /// Particles per axis on a cubic lattice of the given spacing (first particle half a
     /// spacing in from `min`).
     pub fn lattice_counts(&self, spacing: f64) -> [usize; 3] {
-        let mut n = [0usize; 3];
-        for a in 0..3 {
-            n[a] = ((self.max[a] - self.min[a]) / spacing + 1e-6).floor().max(0.0) as usize;
-        }
-        n
+        std::array::from_fn(|a| ((self.max[a] - self.min[a]) / spacing + 1e-6).floor().max(0.0) as usize)
     }
 }
 
@@ -300,7 +296,7 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         }
         let block = FluidBlock { min, max, velocity };
         let n = block.lattice_counts(spacing);
-        if n.iter().any(|&k| k == 0) {
+        if n.contains(&0) {
             return Err(c.err(
                 &f,
                 format!(
