@@ -1,3 +1,76 @@
-//! Sampling surfaces into boundary particles. Geometry only: no SPH world, no ROS.
+//! Sampling surfaces into boundary particles: level sets of shapes, Poisson-disk
+//! seeding and growth (Algorithm 1), relaxation (Algorithm 2 and the random baseline),
+//! quality measures. Geometry only: no SPH world, no ROS.
 
 pub mod box_walls;
+pub mod level_set;
+pub mod poisson_disk;
+pub mod quality;
+pub mod relaxation;
+pub mod surface;
+
+use level_set::LevelSet;
+use poisson_disk::{make_maximal, seed_and_grow, SeedParams};
+use relaxation::{relax_density_gradient, relax_random, RelaxationLog};
+use surface::{LevelSetSurface, SampleSet};
+use std::time::Instant;
+
+/// Which relaxation follows seeding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Relaxation {
+    /// The paper's Algorithm 2.
+    DensityGradient,
+    /// Schechter and Bridson's random relaxation.
+    Random,
+    None,
+}
+
+/// Everything the sampler needs, with the paper's defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SamplingParams {
+    pub seed: SeedParams,
+    pub relaxation: Relaxation,
+    /// Relaxation sweeps t.
+    pub iterations: u32,
+    /// Distance coefficient f of Algorithm 2.
+    pub f: f64,
+}
+
+impl SamplingParams {
+    /// Poisson radius `radius`, k = 30, e = 1.085, 30 sweeps of Algorithm 2 with f = 1.
+    pub fn paper(radius: f64, seed: u64) -> Self {
+        SamplingParams { seed: SeedParams::paper(radius, seed), relaxation: Relaxation::DensityGradient, iterations: 30, f: 1.0 }
+    }
+}
+
+/// A sampled surface: its points (in the shape's frame) and how they came about.
+pub struct SampledSurface {
+    pub set: SampleSet,
+    pub relaxation: RelaxationLog,
+    /// Wall seconds of seeding, relaxation and the maximality pass.
+    pub seconds: [f64; 3],
+}
+
+/// Samples the zero set of `ls`: Algorithm 1, relaxation, then the maximality pass
+/// (relaxation opens gaps that the pass fills, so coverage holds at the end).
+pub fn sample(ls: &dyn LevelSet, p: &SamplingParams) -> SampledSurface {
+    let surf = LevelSetSurface { level_set: ls, tol: 1e-5 * p.seed.radius };
+    let t0 = Instant::now();
+    let mut set = seed_and_grow(ls, &surf, &p.seed);
+    let t1 = Instant::now();
+    let mut rng = crate::util::SplitMix64::new(p.seed.seed ^ 0x5eed);
+    let relaxation = match p.relaxation {
+        Relaxation::DensityGradient => relax_density_gradient(&mut set, &surf, p.iterations, p.f),
+        Relaxation::Random => relax_random(&mut set, &surf, p.iterations, p.seed.k, &mut rng),
+        Relaxation::None => RelaxationLog::default(),
+    };
+    let t2 = Instant::now();
+    make_maximal(&mut set, &surf, &mut rng);
+    let t3 = Instant::now();
+    SampledSurface {
+        set,
+        relaxation,
+        seconds: [(t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64(), (t3 - t2).as_secs_f64()],
+    }
+}

@@ -1,0 +1,80 @@
+//! Surface sampling: every sample on the surface, none closer than r, no surface point
+//! farther than 1.05 r from a sample, same seed same samples.
+
+use fluidrig::sampling::level_set::{LevelSet, Offset, Primitive, P3};
+use fluidrig::sampling::quality::{measure, random_surface_points};
+use fluidrig::sampling::{sample, SamplingParams};
+
+/// Checks the three properties on the zero set of `ls` sampled at radius `r`.
+fn check(name: &str, ls: &dyn LevelSet, r: f64, probes: usize) -> usize {
+    let s = sample(ls, &SamplingParams::paper(r, 7));
+    let pts = &s.set.points;
+    assert!(pts.len() > 10, "{name}: {} samples", pts.len());
+    for p in pts {
+        let phi = ls.phi(p);
+        // 1e-3 r: the issue's bound; projection stops at 1e-5 r.
+        assert!(phi.abs() <= 1e-3 * r, "{name}: sample {p:?} off the surface by {phi}");
+    }
+    let q = measure(&s.set, ls, None, probes, 99);
+    // r (1 - 1e-6): the Poisson criterion, with room for rounding only.
+    assert!(q.min_pair_distance >= 1.0 - 1e-6, "{name}: min pair distance {} r", q.min_pair_distance);
+    // Maximal: every surface point within 1.05 r of a sample, probed at random points
+    // that the sampler never saw (another seed).
+    assert!(q.gap_probes >= probes / 2, "{name}: enough probes ({})", q.gap_probes);
+    assert!(q.largest_gap <= 1.05, "{name}: a surface point {} r from any sample", q.largest_gap);
+    eprintln!("{name}: {} samples, min pair {:.4} r, mean nn {:.3} r, gap {:.3} r, seed {:.3}s relax {:.3}s fill {:.3}s",
+        q.count, q.min_pair_distance, q.mean_nearest_neighbour, q.largest_gap, s.seconds[0], s.seconds[1], s.seconds[2]);
+    pts.len()
+}
+
+#[test]
+fn sphere_is_sampled_on_surface_poisson_and_maximal() {
+    check("sphere", &Primitive::Sphere { radius: 0.1 }, 0.005, 20_000);
+}
+
+#[test]
+fn box_with_edges_and_corners_is_sampled_on_surface_poisson_and_maximal() {
+    let b = Primitive::Box { size: [0.2, 0.1, 0.06] };
+    check("box", &b, 0.005, 20_000);
+    // Corners and edges explicitly: the random probes rarely land there.
+    let s = sample(&b, &SamplingParams::paper(0.005, 7));
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            for sz in [-1.0, 1.0] {
+                let corner = P3::new(0.1 * sx, 0.05 * sy, 0.03 * sz);
+                let d = fluidrig::sampling::quality::nearest_sample(&s.set, &corner, 0.02) / 0.005;
+                assert!(d <= 1.05, "corner {corner:?} is {d} r from a sample");
+                for t in 0..20 {
+                    let u = t as f64 / 19.0 * 2.0 - 1.0;
+                    for e in [P3::new(0.1 * u, 0.05 * sy, 0.03 * sz), P3::new(0.1 * sx, 0.05 * u, 0.03 * sz), P3::new(0.1 * sx, 0.05 * sy, 0.03 * u)] {
+                        let d = fluidrig::sampling::quality::nearest_sample(&s.set, &e, 0.02) / 0.005;
+                        assert!(d <= 1.05, "edge point {e:?} is {d} r from a sample");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn cylinder_and_capsule_are_sampled() {
+    check("cylinder", &Primitive::Cylinder { radius: 0.05, length: 0.12 }, 0.005, 10_000);
+    check("capsule", &Primitive::Capsule { radius: 0.04, length: 0.1 }, 0.005, 10_000);
+}
+
+#[test]
+fn inward_offset_surfaces_are_sampled() {
+    let b = Primitive::Box { size: [0.2, 0.1, 0.06] };
+    check("box offset inward", &Offset { base: &b, iso: -0.004 }, 0.005, 10_000);
+}
+
+#[test]
+fn same_seed_same_samples_other_seed_other_samples() {
+    let s = Primitive::Sphere { radius: 0.05 };
+    let a = sample(&s, &SamplingParams::paper(0.005, 3)).set.points;
+    let b = sample(&s, &SamplingParams::paper(0.005, 3)).set.points;
+    let c = sample(&s, &SamplingParams::paper(0.005, 4)).set.points;
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let _ = random_surface_points(&s, 1, 1e-9, 0);
+}
