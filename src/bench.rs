@@ -97,3 +97,69 @@ pub fn speed(sizes: &[usize], steps: usize, json: Option<&Path>) -> anyhow::Resu
     }
     Ok(())
 }
+
+/// `fluidrig bench sampling2d`: the paper's 2D relaxation experiment at several radii
+/// (a table and an SVG plot), and the time to seed and relax a unit sphere at r = 0.01.
+pub fn sampling2d(out_dir: &Path, iterations: u32) -> anyhow::Result<()> {
+    use crate::sampling::{experiment_2d, sample, settling_iteration, SamplingParams};
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let radii = [0.006, 0.008, 0.01];
+    println!("2D experiment: 100 random points in 0.1 x 0.1, {iterations} iterations; violations of the Poisson criterion");
+    println!("{:>7} {:>9} {:>10} {:>10} {:>10} {:>10} {:>12} {:>12}", "r", "method", "start", "iter 10", "iter 30", "final", "settles at", "time ms");
+    let mut runs = Vec::new();
+    let mut series = Vec::new();
+    for &r in &radii {
+        let e = experiment_2d(r, 2024, iterations);
+        for (name, log, secs) in [
+            ("gradient", &e.density_gradient, e.seconds_density_gradient),
+            ("random", &e.random, e.seconds_random),
+        ] {
+            let v = &log.violations;
+            let at = |i: usize| v.get(i - 1).copied().unwrap_or(0);
+            println!(
+                "{r:>7} {name:>9} {:>10} {:>10} {:>10} {:>10} {:>12} {:>12.3}",
+                e.initial_violations,
+                at(10),
+                at(30),
+                v.last().copied().unwrap_or(0),
+                settling_iteration(v, 1),
+                secs * 1e3
+            );
+            if r == 0.008 {
+                let mut pts = vec![(0.0, e.initial_violations as f64)];
+                pts.extend(v.iter().enumerate().map(|(i, &c)| ((i + 1) as f64, c as f64)));
+                series.push(crate::plot::Series {
+                    name: if name == "gradient" { "density gradient (paper)" } else { "random (Schechter-Bridson)" },
+                    points: pts,
+                });
+            }
+        }
+        runs.push(e);
+    }
+    let svg = crate::plot::line_chart(
+        "Poisson-disk violations, 100 points, r = 0.008",
+        "iteration",
+        "points violating the criterion",
+        &series,
+    );
+    let svg_path = out_dir.join("sampling2d.svg");
+    std::fs::write(&svg_path, svg)?;
+    std::fs::write(out_dir.join("sampling2d.json"), serde_json::to_string_pretty(&runs)?)?;
+    println!("plot: {}, data: {}", svg_path.display(), out_dir.join("sampling2d.json").display());
+
+    let sphere = crate::sampling::level_set::Primitive::Sphere { radius: 1.0 };
+    let t0 = Instant::now();
+    let s = sample(&sphere, &SamplingParams::paper(0.01, 1));
+    let wall = t0.elapsed().as_secs_f64();
+    println!(
+        "unit sphere, r = 0.01, {} threads: {} samples; seeding {:.3} s, 30 relaxation sweeps {:.3} s \
+         (seed + relax {:.3} s), maximality pass {:.3} s, total {wall:.3} s",
+        rayon::current_num_threads(),
+        s.set.points.len(),
+        s.seconds[0],
+        s.seconds[1],
+        s.seconds[0] + s.seconds[1],
+        s.seconds[2]
+    );
+    Ok(())
+}

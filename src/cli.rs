@@ -67,6 +67,18 @@ enum BenchCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// The paper's 2D sampling experiment (table and SVG plot) and the sphere timing.
+    Sampling2d {
+        /// Folder for sampling2d.svg and sampling2d.json.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// Relaxation iterations.
+        #[arg(long, default_value_t = 100)]
+        iterations: u32,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 /// Bad input: exit status 2.
@@ -104,6 +116,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, json } } => {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::speed(&sizes, steps, json.as_deref()))
+        }
+        Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::sampling2d(&out, iterations))
         }
     }
 }

@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod cli;
+pub mod plot;
 pub mod probes;
 pub mod report;
 pub mod sampling;

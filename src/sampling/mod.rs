@@ -74,3 +74,63 @@ pub fn sample(ls: &dyn LevelSet, p: &SamplingParams) -> SampledSurface {
         seconds: [(t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64(), (t3 - t2).as_secs_f64()],
     }
 }
+
+/// The paper's 2D test (its Figures 3 and 4): 100 random points in a 0.1 x 0.1 square,
+/// relaxed for `iterations` sweeps by Algorithm 2 and by the random baseline from the
+/// same start, counting the points that violate the Poisson criterion after each.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Experiment2d {
+    pub radius: f64,
+    /// Violating points at the start (the same for both methods).
+    pub initial_violations: usize,
+    pub density_gradient: RelaxationLog,
+    pub random: RelaxationLog,
+    /// Wall seconds of each method's sweeps.
+    pub seconds_density_gradient: f64,
+    pub seconds_random: f64,
+}
+
+/// Runs [`Experiment2d`] with Poisson radius `radius` (the paper does not give it).
+pub fn experiment_2d(radius: f64, seed: u64, iterations: u32) -> Experiment2d {
+    let square = surface::Square2d { side: 0.1 };
+    let mut rng = crate::util::SplitMix64::new(seed);
+    let start: Vec<level_set::P3> =
+        (0..100).map(|_| level_set::P3::new(0.1 * rng.next_f64(), 0.1 * rng.next_f64(), 0.0)).collect();
+    let fill = |pts: &[level_set::P3]| {
+        let mut s = SampleSet::new(radius);
+        for p in pts {
+            s.insert(*p);
+        }
+        s
+    };
+    let mut a = fill(&start);
+    let initial_violations = a.violations();
+    let t0 = Instant::now();
+    let density_gradient = relax_density_gradient(&mut a, &square, iterations, 1.0);
+    let t1 = Instant::now();
+    let mut b = fill(&start);
+    let random = relax_random(&mut b, &square, iterations, 30, &mut rng);
+    let t2 = Instant::now();
+    Experiment2d {
+        radius,
+        initial_violations,
+        density_gradient,
+        random,
+        seconds_density_gradient: (t1 - t0).as_secs_f64(),
+        seconds_random: (t2 - t1).as_secs_f64(),
+    }
+}
+
+/// First iteration from which a violation count stays within `band` of its final value
+/// (1-based: iteration 1 is after the first sweep).
+pub fn settling_iteration(violations: &[usize], band: usize) -> usize {
+    let last = *violations.last().unwrap_or(&0);
+    let mut settle = violations.len();
+    for i in (0..violations.len()).rev() {
+        if violations[i].abs_diff(last) > band {
+            break;
+        }
+        settle = i + 1;
+    }
+    settle
+}

@@ -2,9 +2,9 @@
 //! Bridson (2012), "Ghost SPH for animating water", ACM TOG 31(4), section 4.1
 //! (METHOD.md section 4), plus a closing pass that makes the set maximal.
 //!
-//! 1. Seeds: in every grid cell (side r) the surface crosses, up to k random points are
-//!    projected to the surface; the first that keeps the Poisson criterion (no sample
-//!    closer than r) is kept.
+//! 1. Seeds: in every grid cell (side r) the surface crosses and growth has not yet
+//!    reached, up to k random points are projected to the surface; the first that keeps
+//!    the Poisson criterion (no sample closer than r) is kept.
 //! 2. Growth: from each new sample, k random tangent steps of e r (e = 1.085, so that
 //!    projection on a curved surface still leaves the step at least r) are projected
 //!    and kept when they keep the criterion; kept ones grow in turn.
@@ -87,19 +87,30 @@ fn grow(set: &mut SampleSet, surf: &dyn Surface, start: u32, p: &SeedParams, rng
 /// Adds samples wherever a ring around an existing one still has room, until none
 /// does: the set becomes maximal up to the ring's resolution (64 directions).
 pub fn make_maximal(set: &mut SampleSet, surf: &dyn Surface, rng: &mut SplitMix64) -> usize {
+    const STEPS: [f64; 3] = [1.001, 1.02, 1.05];
     let r = set.radius();
     let before = set.points.len();
     let mut i = 0;
     while i < set.points.len() {
         let x = set.points[i];
+        // A ring point within 1.05 r of x conflicts only with samples within 2.05 r of x.
+        let mut near = set.near(&x, (STEPS[2] + 1.0) * r, i as u32);
+        near.push(i as u32);
         let (t1, t2) = tangent_frame(&surf.normal(&x));
         let phase = std::f64::consts::TAU * rng.next_f64();
-        for step in [1.001, 1.02, 1.05] {
+        for step in STEPS {
             for j in 0..64 {
                 let a = phase + std::f64::consts::TAU * j as f64 / 64.0;
                 if let Some(q) = surf.project(x + (t1 * a.cos() + t2 * a.sin()) * (step * r)) {
-                    if set.accepts(&q) {
-                        set.insert(q);
+                    // Projection may carry q away from the ring; beyond the list's reach
+                    // ask the grid.
+                    let fits = if (q - x).norm() <= STEPS[2] * r {
+                        set.conflicts_among(&q, &near) == 0
+                    } else {
+                        set.accepts(&q)
+                    };
+                    if fits {
+                        near.push(set.insert(q));
                     }
                 }
             }
@@ -114,6 +125,13 @@ pub fn seed_and_grow(ls: &dyn LevelSet, surf: &dyn Surface, p: &SeedParams) -> S
     let mut rng = SplitMix64::new(p.seed);
     let mut set = SampleSet::new(p.radius);
     for (c0, s) in surface_cells(ls, p.radius) {
+        // Seeds find parts of the surface growth has not reached; a cell whose centre
+        // projects within r of a sample is reached (the maximality pass fills the rest).
+        if let Some(c) = surf.project(c0 + P3::repeat(s / 2.0)) {
+            if !set.accepts(&c) {
+                continue;
+            }
+        }
         for _ in 0..p.k {
             let q = c0 + P3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * s;
             if let Some(q) = surf.project(q) {

@@ -47,16 +47,22 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
     let mut log = RelaxationLog::default();
     for _ in 0..iterations {
         let n = set.points.len();
-        let dens: Vec<(f64, P3)> = (0..n as u32)
+        // Moves are at most r / 2, so a sample that conflicts with sample i's proposal,
+        // during or after the sweep, was within 2 r of i before it: one neighbour list
+        // per sweep serves the density, the proposals' checks and the count.
+        let lists: Vec<Vec<u32>> =
+            (0..n as u32).into_par_iter().map(|i| set.near(&set.points[i as usize], h, i)).collect();
+        let dens: Vec<(f64, P3)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let x = set.points[i as usize];
+                let x = set.points[i];
                 let (mut rho, mut grad) = (0.0, P3::zeros());
-                set.for_each_near(&x, h, i, |j, d2| {
-                    let (w, s) = kernel_and_slope(d2, h2);
+                for &j in &lists[i] {
+                    let d = x - set.points[j as usize];
+                    let (w, s) = kernel_and_slope(d.norm_squared(), h2);
                     rho += w;
-                    grad += (x - set.points[j as usize]) * s;
-                });
+                    grad += d * s;
+                }
                 (rho, grad)
             })
             .collect();
@@ -69,31 +75,26 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
                 if mean <= 0.0 || g <= 0.0 {
                     return None;
                 }
-                let d = (r * (rho - mean).abs() / mean * f).min(0.5 * r);
-                surf.project(set.points[i] - grad * (d / g))
+                let x = set.points[i];
+                let d = (r * (rho - mean).abs() / mean * f).min(0.45 * r);
+                surf.project(x - grad * (d / g)).filter(|q| (q - x).norm() <= 0.5 * r)
             })
             .collect();
         let mut accepted = 0;
         for (i, q) in proposals.into_iter().enumerate() {
             if let Some(q) = q {
-                if keeps_criterion(set, i as u32, &q) {
+                let now = set.conflicts_among(&set.points[i], &lists[i]);
+                let then = set.conflicts_among(&q, &lists[i]);
+                if then == 0 || (now > 0 && then <= now) {
                     set.relocate(i as u32, q);
                     accepted += 1;
                 }
             }
         }
         log.accepted.push(accepted);
-        log.violations.push(set.violations());
+        log.violations.push((0..n).into_par_iter().filter(|&i| set.conflicts_among(&set.points[i], &lists[i]) > 0).count());
     }
     log
-}
-
-/// Whether moving sample `i` to `q` keeps the Poisson criterion: no conflict there, or
-/// for a sample already in conflict, no more conflicts than where it is.
-fn keeps_criterion(set: &SampleSet, i: u32, q: &P3) -> bool {
-    let now = set.conflicts(&set.points[i as usize], i);
-    let then = set.conflicts(q, i);
-    then == 0 || (now > 0 && then <= now)
 }
 
 /// Schechter and Bridson's random relaxation: `k` candidates per sample per iteration,

@@ -74,8 +74,9 @@ impl Hasher for CellHasher {
     }
 }
 
-/// Samples with a hashed grid of cell size r: every sample closer than r to a point
-/// lies in the 27 cells around it. Cells chain their samples through `next`.
+/// Samples with a hashed grid of cell size 2.1 r: every sample closer than 2.1 r to a
+/// point (the relaxation kernel's 2 r, and a ring of 1.05 r plus the Poisson r) lies in
+/// the 27 cells around it. Cells chain their samples through `next`.
 pub struct SampleSet {
     pub points: Vec<P3>,
     radius: f64,
@@ -86,10 +87,13 @@ pub struct SampleSet {
 
 const NONE: u32 = u32::MAX;
 
+/// Cell size of [`SampleSet`] in units of r.
+pub const CELL_REACH: f64 = 2.1;
+
 impl SampleSet {
     /// An empty set for Poisson radius `radius`.
     pub fn new(radius: f64) -> Self {
-        SampleSet { points: Vec::new(), radius, inv_cell: 1.0 / radius, head: HashMap::default(), next: Vec::new() }
+        SampleSet { points: Vec::new(), radius, inv_cell: 1.0 / (CELL_REACH * radius), head: HashMap::default(), next: Vec::new() }
     }
 
     /// The Poisson radius.
@@ -166,6 +170,20 @@ impl SampleSet {
                 }
             }
         }
+    }
+
+    /// Indices of the samples other than `skip` closer than `reach` to `p`.
+    pub fn near(&self, p: &P3, reach: f64, skip: u32) -> Vec<u32> {
+        let mut v = Vec::new();
+        self.for_each_near(p, reach, skip, |j, _| v.push(j));
+        v
+    }
+
+    /// Number of the samples in `among` closer than the radius to `p`.
+    #[inline]
+    pub fn conflicts_among(&self, p: &P3, among: &[u32]) -> usize {
+        let r2 = self.radius * self.radius;
+        among.iter().filter(|&&j| (self.points[j as usize] - p).norm_squared() < r2).count()
     }
 
     /// Number of samples other than `skip` closer than the radius to `p`.
