@@ -78,3 +78,26 @@ fn same_seed_same_samples_other_seed_other_samples() {
     assert_ne!(a, c);
     let _ = random_surface_points(&s, 1, 1e-9, 0);
 }
+
+#[test]
+fn paper_2d_experiment_relaxation_settles_within_30_iterations_for_less_work_than_random() {
+    use fluidrig::sampling::{experiment_2d, settling_iteration};
+    // r = 0.008: 100 points are then ~55 % of hexagonal packing, near a maximal
+    // Poisson-disk set (METHOD.md); the paper does not give its r.
+    for seed in 1..=8 {
+        let e = experiment_2d(0.008, seed, 100);
+        assert!(e.initial_violations >= 70, "seed {seed}: a random start violates ({})", e.initial_violations);
+        let g = &e.density_gradient.violations;
+        let r = &e.random.violations;
+        // "Settled": within 2 points of the final count for good (the paper's "slight
+        // concussion"), and the final count small.
+        let settle_g = settling_iteration(g, 2);
+        assert!(settle_g <= 30, "seed {seed}: Algorithm 2 settles at iteration {settle_g}: {g:?}");
+        assert!(*g.last().expect("100 counts") <= 2, "seed {seed}: final {}", g[99]);
+        // Work, counted rather than timed: Algorithm 2 evaluates one candidate per
+        // sample per sweep, the random baseline k = 30.
+        let settle_r = settling_iteration(r, 2);
+        let (work_g, work_r) = (settle_g * 100, settle_r * 100 * 30);
+        assert!(work_g < work_r, "seed {seed}: {work_g} candidates to settle against the baseline's {work_r}");
+    }
+}

@@ -71,13 +71,19 @@ fn grow(set: &mut SampleSet, surf: &dyn Surface, start: u32, p: &SeedParams, rng
     let mut queue = VecDeque::from([start]);
     while let Some(i) = queue.pop_front() {
         let x = set.points[i as usize];
+        // A candidate within e r of x conflicts only with samples within (e + 1) r of x.
+        let reach = (p.e + 1.0) * r;
+        let mut near = set.near(&x, reach, i);
+        near.push(i);
         let (t1, t2) = tangent_frame(&surf.normal(&x));
         for _ in 0..p.k {
             let a = std::f64::consts::TAU * rng.next_f64();
-            let q = x + (t1 * a.cos() + t2 * a.sin()) * (p.e * r);
-            if let Some(q) = surf.project(q) {
-                if set.accepts(&q) {
-                    queue.push_back(set.insert(q));
+            if let Some(q) = surf.project(x + (t1 * a.cos() + t2 * a.sin()) * (p.e * r)) {
+                let fits = if (q - x).norm() <= p.e * r { set.conflicts_among(&q, &near) == 0 } else { set.accepts(&q) };
+                if fits {
+                    let j = set.insert(q);
+                    near.push(j);
+                    queue.push_back(j);
                 }
             }
         }
