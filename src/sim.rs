@@ -4,8 +4,11 @@
 //! and snapshots read it as is.
 
 use crate::probes::ProbeSet;
-use crate::sampling::box_walls::sample_box_walls;
-use crate::scene::{Scene, TimeStepping};
+use crate::sampling::cache::cached;
+use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive};
+use crate::sampling::poisson_disk::SeedParams;
+use crate::sampling::{sample, Relaxation, SamplingParams};
+use crate::scene::{RelaxationKind, Scene, TimeStepping};
 use crate::sph::boundary_akinci2012::wall_offset;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::{FluidWorld, Real, Vec3, WcsphParams};
@@ -275,17 +278,55 @@ impl Simulation {
     }
 }
 
-/// Boundary particles of the scene's tank and how far behind its interior surface
-/// they lie: the wall sheet sits behind the surface so that fluid filling the nominal
-/// interior is at rest density next to it (see `wall_offset`).
-pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
+/// The Poisson-disk sampling parameters of a scene's boundaries.
+pub fn sampling_params(scene: &Scene) -> SamplingParams {
+    let b = &scene.boundary_sampling;
+    SamplingParams {
+        seed: SeedParams { radius: b.radius_factor * scene.solver.spacing(), k: b.k, e: b.e, seed: scene.seed },
+        relaxation: match b.relaxation {
+            RelaxationKind::DensityGradient => Relaxation::DensityGradient,
+            RelaxationKind::Random => Relaxation::Random,
+            RelaxationKind::None => Relaxation::None,
+        },
+        iterations: b.iterations,
+        f: b.f,
+    }
+}
+
+/// Samples `ls` with `params` through the on-disk cache; `what` names the shape and
+/// its size exactly (it is part of the cache key with the parameters).
+pub fn sample_cached(what: &str, ls: &dyn LevelSet, params: &SamplingParams) -> Vec<[f64; 3]> {
+    let (pts, _) = cached(&format!("{what} {params:?}"), || sample(ls, params).set.points);
+    pts.into_iter().map(|p| [p.x, p.y, p.z]).collect()
+}
+
+/// How far behind a flat wall's surface its boundary sheet lies, for this scene's
+/// kernel, fluid spacing and sampling (see `wall_offset`).
+pub fn wall_sheet_offset(scene: &Scene) -> f64 {
     let s = &scene.solver;
+    let (h, spacing) = (s.support_radius(), s.spacing());
+    let params = sampling_params(scene);
+    let patch = FlatPatch { half: h + 3.0 * spacing };
+    let sheet: Vec<Vec3> = sample_cached(&format!("{patch:?}"), &patch, &params).into_iter().map(to_vec3).collect();
+    wall_offset(&CubicSpline::new(h as Real), spacing as Real, &sheet) as f64
+}
+
+/// Boundary particles of the scene's tank, Poisson-disk sampled on the box that lies
+/// `offset` behind its interior surfaces (open top: the lid's samples dropped), and
+/// that offset.
+pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
     let c = &scene.container;
-    let spacing = s.spacing();
-    let offset = wall_offset(&CubicSpline::new(s.support_radius() as Real), spacing as Real) as f64;
-    let lo = [c.min[0] - offset, c.min[1] - offset, c.min[2] - offset];
-    let hi = [c.max[0] + offset, c.max[1] + offset, c.max[2] + offset];
-    let walls = sample_box_walls(lo, hi, spacing, !c.open_top).into_iter().map(to_vec3).collect();
+    let offset = wall_sheet_offset(scene);
+    let params = sampling_params(scene);
+    let size = [0, 1, 2].map(|a| c.max[a] - c.min[a] + 2.0 * offset);
+    let centre = [0, 1, 2].map(|a| 0.5 * (c.min[a] + c.max[a]));
+    let shape = Primitive::Box { size };
+    let lid = 0.5 * size[2] - 1e-3 * params.seed.radius;
+    let walls = sample_cached(&format!("{shape:?}"), &shape, &params)
+        .into_iter()
+        .filter(|p| !(c.open_top && p[2] >= lid))
+        .map(|p| to_vec3([p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]))
+        .collect();
     (walls, offset)
 }
 

@@ -159,3 +159,34 @@ impl LevelSet for Offset<'_> {
         (lo - m, hi + m)
     }
 }
+
+/// A flat square patch of side 2 `half` in the plane z = 0, centred on the origin: an
+/// unsigned distance whose zero set is the patch (used to sample a piece of flat wall).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatPatch {
+    pub half: f64,
+}
+
+impl LevelSet for FlatPatch {
+    fn phi(&self, p: &P3) -> f64 {
+        let dx = (p.x.abs() - self.half).max(0.0);
+        let dy = (p.y.abs() - self.half).max(0.0);
+        (dx * dx + dy * dy + p.z * p.z).sqrt()
+    }
+    fn grad(&self, p: &P3) -> P3 {
+        let d = P3::new(
+            p.x.signum() * (p.x.abs() - self.half).max(0.0),
+            p.y.signum() * (p.y.abs() - self.half).max(0.0),
+            p.z,
+        );
+        let n = d.norm();
+        if n > 0.0 {
+            d / n
+        } else {
+            P3::z()
+        }
+    }
+    fn bounds(&self) -> (P3, P3) {
+        (P3::new(-self.half, -self.half, 0.0), P3::new(self.half, self.half, 0.0))
+    }
+}

@@ -2,7 +2,7 @@
 //! seeding and growth (Algorithm 1), relaxation (Algorithm 2 and the random baseline),
 //! quality measures. Geometry only: no SPH world, no ROS.
 
-pub mod box_walls;
+pub mod cache;
 pub mod level_set;
 pub mod poisson_disk;
 pub mod quality;

@@ -121,6 +121,27 @@ pub struct Scene {
     pub probes: Vec<Probe>,
     /// A damped run before t = 0, if the scene asks for one.
     pub settle: Option<Settle>,
+    pub boundary_sampling: BoundarySampling,
+}
+
+/// Which relaxation follows Poisson-disk seeding of boundary surfaces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RelaxationKind {
+    DensityGradient,
+    Random,
+    None,
+}
+
+/// Validated boundary sampling settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundarySampling {
+    /// Poisson radius as a fraction of the fluid spacing.
+    pub radius_factor: f64,
+    pub k: u32,
+    pub e: f64,
+    pub relaxation: RelaxationKind,
+    pub iterations: u32,
+    pub f: f64,
 }
 
 /// Damped settling before t = 0.
@@ -396,6 +417,36 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         }),
     };
 
+    let b = &raw.boundary_sampling;
+    let boundary_sampling = BoundarySampling {
+        radius_factor: c.in_range(
+            "boundary_sampling.radius_factor",
+            b.radius_factor,
+            0.25,
+            1.5,
+            "boundary samples no sparser than 1.5 fluid spacings, or fluid leaks through",
+        )?,
+        k: if (1..=1000).contains(&b.k) {
+            b.k
+        } else {
+            return Err(c.err("boundary_sampling.k", format!("must be 1..=1000 tries, got {}", b.k)));
+        },
+        e: c.in_range("boundary_sampling.e", b.e, 1.0, 2.0, "the growth step in Poisson radii")?,
+        relaxation: match b.relaxation.as_str() {
+            "density_gradient" => RelaxationKind::DensityGradient,
+            "random" => RelaxationKind::Random,
+            "none" => RelaxationKind::None,
+            other => {
+                return Err(c.err(
+                    "boundary_sampling.relaxation",
+                    format!("unknown relaxation `{other}`, expected `density_gradient`, `random` or `none`"),
+                ))
+            }
+        },
+        iterations: b.iterations,
+        f: c.in_range("boundary_sampling.f", b.f, 0.0, 100.0, "the distance coefficient of Algorithm 2")?,
+    };
+
     Ok(Scene {
         name: raw.name.unwrap_or_else(|| default_name.to_string()),
         gravity,
@@ -417,5 +468,6 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         seed: raw.seed,
         probes,
         settle,
+        boundary_sampling,
     })
 }

@@ -28,6 +28,60 @@ pub struct RawScene {
     /// Optional damped run before t = 0 that brings fluid meant to start at rest to
     /// rest (its lattice start is not an SPH equilibrium).
     pub settle: Option<RawSettle>,
+    /// How walls (and later bodies) are sampled into boundary particles.
+    #[serde(default)]
+    pub boundary_sampling: RawBoundarySampling,
+}
+
+/// Poisson-disk sampling of walls: Algorithm 1 and 2 of the paper, its defaults.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBoundarySampling {
+    /// Poisson radius as a fraction of the fluid spacing 2 r.
+    #[serde(default = "default_radius_factor")]
+    pub radius_factor: f64,
+    #[serde(default = "default_k")]
+    pub k: u32,
+    #[serde(default = "default_e")]
+    pub e: f64,
+    #[serde(default = "default_relaxation")]
+    pub relaxation: String,
+    #[serde(default = "default_iterations")]
+    pub iterations: u32,
+    #[serde(default = "default_f")]
+    pub f: f64,
+}
+
+impl Default for RawBoundarySampling {
+    fn default() -> Self {
+        RawBoundarySampling {
+            radius_factor: default_radius_factor(),
+            k: default_k(),
+            e: default_e(),
+            relaxation: default_relaxation(),
+            iterations: default_iterations(),
+            f: default_f(),
+        }
+    }
+}
+
+fn default_radius_factor() -> f64 {
+    0.75
+}
+fn default_k() -> u32 {
+    30
+}
+fn default_e() -> f64 {
+    1.085
+}
+fn default_relaxation() -> String {
+    "density_gradient".into()
+}
+fn default_iterations() -> u32 {
+    30
+}
+fn default_f() -> f64 {
+    1.0
 }
 
 /// A damped run before t = 0: velocities decay with time constant `damping_time_s`.

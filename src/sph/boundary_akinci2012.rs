@@ -62,35 +62,58 @@ impl BoundaryParticles {
     }
 }
 
-/// How far behind a wall surface a flat sheet of boundary particles (spacing
-/// `spacing`) must lie so that fluid on a lattice of the same spacing, its first layer
-/// half a spacing in front of the surface, sees exactly rho0 in that layer.
+/// How far behind a wall surface a flat sheet of boundary particles must lie so that
+/// fluid on a cubic lattice of spacing `spacing`, its first layer half a spacing in
+/// front of the surface, sees rho0 in that layer on average.
 ///
-/// With V_k = 1 / sum W_kk' a single sheet weighs as much as a thick slab of fluid:
-/// for h = 4 r a particle half a spacing from the sheet sees 1.55 rho0 (measured
-/// here), so the sheet must sit behind the surface (0.60 spacings for h = 4 r); the
-/// fluid then fills the tank's nominal interior at rest density. Found by bisection
-/// on the density at the first layer, which falls monotonically with the offset.
-pub fn wall_offset(kernel: &CubicSpline, spacing: f32) -> f32 {
+/// `sheet` is a flat patch of the wall's sampling in the plane z = 0, centred on the
+/// origin and reaching at least h + 2 spacings from it. With V_k = 1 / sum W_kk' a
+/// single sheet weighs like a thick slab of fluid: for h = 4 r a particle half a
+/// spacing from a square grid sheet sees 1.55 rho0 (measured here), so the sheet sits
+/// behind the surface (0.60 spacings for that grid). The density at the first layer,
+/// averaged over 16 lateral positions of the lattice against the sheet, falls
+/// monotonically with the offset: found by bisection.
+pub fn wall_offset(kernel: &CubicSpline, spacing: f32, sheet: &[Vec3]) -> f32 {
     let h = kernel.support();
+    let h2 = h * h;
     let reach = (h / spacing).ceil() as i32 + 1;
-    let sheet: Vec<Vec3> = (-reach..=reach)
-        .flat_map(|i| (-reach..=reach).map(move |j| Vec3::new(i as f32 * spacing, j as f32 * spacing, 0.0)))
+    // Akinci volumes of the sheet particles that matter: those within h of the centre
+    // column, each summed over the whole patch.
+    let near: Vec<(Vec3, f32)> = sheet
+        .iter()
+        .filter(|p| p.x * p.x + p.y * p.y < (h + spacing) * (h + spacing))
+        .map(|p| {
+            let sum: f32 =
+                sheet.iter().map(|q| (p - q).norm_squared()).filter(|&d2| d2 < h2).map(|d2| kernel.w(d2.sqrt())).sum();
+            (*p, 1.0 / sum)
+        })
         .collect();
-    let volume = 1.0 / sheet.iter().map(|p| kernel.w(p.norm())).sum::<f32>();
-    let probe = Vec3::new(0.0, 0.0, 0.5 * spacing);
+    let shifts: Vec<Vec3> =
+        (0..16).map(|i| Vec3::new((i % 4) as f32 + 0.5, (i / 4) as f32 + 0.5, 0.0) * (spacing / 4.0)).collect();
+    // Fluid part of the density (relative to rho0) at the first layer: the same for
+    // every lateral shift of a lattice.
     let mut fluid = 0.0f32;
     for k in 0..=reach {
-        for p in &sheet {
-            let q = Vec3::new(p.x, p.y, (k as f32 + 0.5) * spacing);
-            fluid += kernel.w((probe - q).norm());
+        for i in -reach..=reach {
+            for j in -reach..=reach {
+                let q = Vec3::new(i as f32 * spacing, j as f32 * spacing, k as f32 * spacing);
+                fluid += kernel.w(q.norm());
+            }
         }
     }
-    // Densities relative to rho0: a lattice particle stands for spacing^3 of fluid.
     let fluid = fluid * spacing.powi(3);
     let total = |offset: f32| -> f32 {
-        let behind = Vec3::new(0.0, 0.0, -offset);
-        fluid + volume * sheet.iter().map(|p| kernel.w((probe - (p + behind)).norm())).sum::<f32>()
+        let mut b = 0.0f32;
+        for s in &shifts {
+            let probe = Vec3::new(s.x, s.y, 0.5 * spacing + offset);
+            for (p, v) in &near {
+                let d = (probe - p).norm();
+                if d < h {
+                    b += v * kernel.w(d);
+                }
+            }
+        }
+        fluid + b / shifts.len() as f32
     };
     if total(0.0) <= 1.0 {
         return 0.0;
