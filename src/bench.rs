@@ -104,16 +104,20 @@ pub fn sampling2d(out_dir: &Path, iterations: u32) -> anyhow::Result<()> {
     use crate::sampling::{experiment_2d, sample, settling_iteration, SamplingParams};
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let radii = [0.006, 0.008, 0.01];
-    println!("2D experiment: 100 random points in 0.1 x 0.1, {iterations} iterations; violations of the Poisson criterion");
-    println!("{:>7} {:>9} {:>10} {:>10} {:>10} {:>10} {:>12} {:>12}", "r", "method", "start", "iter 10", "iter 30", "final", "settles at", "time ms");
+    println!(
+        "2D experiment: 100 random points in 0.1 x 0.1, {iterations} iterations; violations of the Poisson criterion"
+    );
+    println!(
+        "{:>7} {:>9} {:>10} {:>10} {:>10} {:>10} {:>12} {:>12}",
+        "r", "method", "start", "iter 10", "iter 30", "final", "settles at", "time ms"
+    );
     let mut runs = Vec::new();
     let mut series = Vec::new();
     for &r in &radii {
         let e = experiment_2d(r, 2024, iterations);
-        for (name, log, secs) in [
-            ("gradient", &e.density_gradient, e.seconds_density_gradient),
-            ("random", &e.random, e.seconds_random),
-        ] {
+        for (name, log, secs) in
+            [("gradient", &e.density_gradient, e.seconds_density_gradient), ("random", &e.random, e.seconds_random)]
+        {
             let v = &log.violations;
             let at = |i: usize| v.get(i - 1).copied().unwrap_or(0);
             println!(

@@ -51,12 +51,22 @@ pub trait LevelSet: Send + Sync {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Primitive {
     /// Full extents along x, y, z.
-    Box { size: [f64; 3] },
-    Sphere { radius: f64 },
+    Box {
+        size: [f64; 3],
+    },
+    Sphere {
+        radius: f64,
+    },
     /// Along z; `length` is the full height.
-    Cylinder { radius: f64, length: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
     /// Along z; `length` is the cylindrical part, caps of `radius` beyond it.
-    Capsule { radius: f64, length: f64 },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
 }
 
 impl LevelSet for Primitive {

@@ -4,6 +4,7 @@
 
 pub mod cache;
 pub mod level_set;
+pub mod mesh;
 pub mod poisson_disk;
 pub mod quality;
 pub mod relaxation;
@@ -12,8 +13,8 @@ pub mod surface;
 use level_set::LevelSet;
 use poisson_disk::{make_maximal, seed_and_grow, SeedParams};
 use relaxation::{relax_density_gradient, relax_random, RelaxationLog};
-use surface::{LevelSetSurface, SampleSet};
 use std::time::Instant;
+use surface::{LevelSetSurface, SampleSet};
 
 /// Which relaxation follows seeding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -40,7 +41,12 @@ pub struct SamplingParams {
 impl SamplingParams {
     /// Poisson radius `radius`, k = 30, e = 1.085, 30 sweeps of Algorithm 2 with f = 1.
     pub fn paper(radius: f64, seed: u64) -> Self {
-        SamplingParams { seed: SeedParams::paper(radius, seed), relaxation: Relaxation::DensityGradient, iterations: 30, f: 1.0 }
+        SamplingParams {
+            seed: SeedParams::paper(radius, seed),
+            relaxation: Relaxation::DensityGradient,
+            iterations: 30,
+            f: 1.0,
+        }
     }
 }
 

@@ -79,7 +79,8 @@ fn grow(set: &mut SampleSet, surf: &dyn Surface, start: u32, p: &SeedParams, rng
         for _ in 0..p.k {
             let a = std::f64::consts::TAU * rng.next_f64();
             if let Some(q) = surf.project(x + (t1 * a.cos() + t2 * a.sin()) * (p.e * r)) {
-                let fits = if (q - x).norm() <= p.e * r { set.conflicts_among(&q, &near) == 0 } else { set.accepts(&q) };
+                let fits =
+                    if (q - x).norm() <= p.e * r { set.conflicts_among(&q, &near) == 0 } else { set.accepts(&q) };
                 if fits {
                     let j = set.insert(q);
                     near.push(j);

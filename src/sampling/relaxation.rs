@@ -92,7 +92,8 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
             }
         }
         log.accepted.push(accepted);
-        log.violations.push((0..n).into_par_iter().filter(|&i| set.conflicts_among(&set.points[i], &lists[i]) > 0).count());
+        log.violations
+            .push((0..n).into_par_iter().filter(|&i| set.conflicts_among(&set.points[i], &lists[i]) > 0).count());
     }
     log
 }

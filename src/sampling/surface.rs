@@ -93,7 +93,13 @@ pub const CELL_REACH: f64 = 2.1;
 impl SampleSet {
     /// An empty set for Poisson radius `radius`.
     pub fn new(radius: f64) -> Self {
-        SampleSet { points: Vec::new(), radius, inv_cell: 1.0 / (CELL_REACH * radius), head: HashMap::default(), next: Vec::new() }
+        SampleSet {
+            points: Vec::new(),
+            radius,
+            inv_cell: 1.0 / (CELL_REACH * radius),
+            head: HashMap::default(),
+            next: Vec::new(),
+        }
     }
 
     /// The Poisson radius.
@@ -102,7 +108,11 @@ impl SampleSet {
     }
 
     fn cell(&self, p: &P3) -> [i64; 3] {
-        [(p.x * self.inv_cell).floor() as i64, (p.y * self.inv_cell).floor() as i64, (p.z * self.inv_cell).floor() as i64]
+        [
+            (p.x * self.inv_cell).floor() as i64,
+            (p.y * self.inv_cell).floor() as i64,
+            (p.z * self.inv_cell).floor() as i64,
+        ]
     }
 
     fn key(c: [i64; 3]) -> u64 {
