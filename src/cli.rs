@@ -3,8 +3,11 @@
 //!
 //! Exit status: 0 on success, 2 for bad input (scene file, flags), 1 when a run fails.
 
+use crate::assets::AssetError;
 use crate::bench;
 use crate::report::Report;
+use crate::sampling::mesh::MeshError;
+use crate::sampling::Relaxation;
 use crate::scene::{Scene, SceneError, TimeStepping};
 use crate::sim::{container_walls, Simulation};
 use anyhow::{anyhow, Context};
@@ -42,6 +45,27 @@ enum Command {
     Check {
         /// Scene file (YAML).
         scene: PathBuf,
+    },
+    /// Sample a URDF's collision shapes, a mesh, or a scene's walls into boundary
+    /// particles and report their quality.
+    Sample {
+        /// A URDF (.urdf), a mesh (.stl, .obj, .dae) or a scene (.yaml).
+        input: PathBuf,
+        /// Poisson-disk radius in metres (a scene's own by default).
+        #[arg(long)]
+        radius: Option<f64>,
+        /// Relaxation sweeps.
+        #[arg(long, default_value_t = 30)]
+        iterations: u32,
+        /// density_gradient (the paper's), random (Schechter and Bridson) or none.
+        #[arg(long, default_value = "density-gradient")]
+        relaxation: RelaxationArg,
+        /// Write the samples as PLY.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write the JSON report.
+        #[arg(long)]
+        report: Option<PathBuf>,
     },
     /// Benchmarks (timings are reported, never asserted).
     Bench {
@@ -81,6 +105,13 @@ enum BenchCommand {
     },
 }
 
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum RelaxationArg {
+    DensityGradient,
+    Random,
+    None,
+}
+
 /// Bad input: exit status 2.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -103,7 +134,9 @@ where
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("fluidrig: error: {e:#}");
-            let input = e.chain().any(|c| c.is::<SceneError>() || c.is::<InputError>());
+            let input = e
+                .chain()
+                .any(|c| c.is::<SceneError>() || c.is::<InputError>() || c.is::<MeshError>() || c.is::<AssetError>());
             ExitCode::from(if input { 2 } else { 1 })
         }
     }
@@ -113,6 +146,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate { scene, duration, report, threads } => simulate(scene, duration, report, threads),
         Command::Check { scene } => check(scene),
+        Command::Sample { input, radius, iterations, relaxation, out, report } => {
+            let relaxation = match relaxation {
+                RelaxationArg::DensityGradient => Relaxation::DensityGradient,
+                RelaxationArg::Random => Relaxation::Random,
+                RelaxationArg::None => Relaxation::None,
+            };
+            crate::sample_tool::run(&input, radius, iterations, relaxation, out.as_deref(), report.as_deref())
+        }
         Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, json } } => {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::speed(&sizes, steps, json.as_deref()))
@@ -122,6 +163,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             pool.install(|| bench::sampling2d(&out, iterations))
         }
     }
+}
+
+/// An error that exits with status 2 (bad input).
+pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
+    InputError(msg.into()).into()
 }
 
 fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {

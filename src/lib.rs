@@ -5,11 +5,13 @@
 //! Dependency direction: `cli -> {bench} -> sim -> {time, sampling, probes} -> sph`;
 //! `sph` and `sampling` import nothing else of the crate.
 
+pub mod assets;
 pub mod bench;
 pub mod cli;
 pub mod plot;
 pub mod probes;
 pub mod report;
+pub mod sample_tool;
 pub mod sampling;
 pub mod scene;
 pub mod sim;

@@ -5,9 +5,9 @@
 
 use crate::probes::ProbeSet;
 use crate::sampling::cache::cached;
-use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive};
+use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive, P3};
 use crate::sampling::poisson_disk::SeedParams;
-use crate::sampling::{sample, Relaxation, SamplingParams};
+use crate::sampling::{sample_part, Relaxation, SamplingParams};
 use crate::scene::{RelaxationKind, Scene, TimeStepping};
 use crate::sph::boundary_akinci2012::wall_offset;
 use crate::sph::kernel::CubicSpline;
@@ -296,7 +296,18 @@ pub fn sampling_params(scene: &Scene) -> SamplingParams {
 /// Samples `ls` with `params` through the on-disk cache; `what` names the shape and
 /// its size exactly (it is part of the cache key with the parameters).
 pub fn sample_cached(what: &str, ls: &dyn LevelSet, params: &SamplingParams) -> Vec<[f64; 3]> {
-    let (pts, _) = cached(&format!("{what} {params:?}"), || sample(ls, params).set.points);
+    sample_part_cached(what, ls, params, &|_| true)
+}
+
+/// [`sample_cached`] on the part of the surface where `keep` holds; `what` must
+/// describe that part too.
+pub fn sample_part_cached(
+    what: &str,
+    ls: &dyn LevelSet,
+    params: &SamplingParams,
+    keep: &(dyn Fn(&P3) -> bool + Sync),
+) -> Vec<[f64; 3]> {
+    let (pts, _) = cached(&format!("{what} {params:?}"), || sample_part(ls, params, keep).set.points);
     pts.into_iter().map(|p| [p.x, p.y, p.z]).collect()
 }
 
@@ -322,9 +333,10 @@ pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
     let centre = [0, 1, 2].map(|a| 0.5 * (c.min[a] + c.max[a]));
     let shape = Primitive::Box { size };
     let lid = 0.5 * size[2] - 1e-3 * params.seed.radius;
-    let walls = sample_cached(&format!("{shape:?}"), &shape, &params)
+    let open = c.open_top;
+    let keep = move |p: &P3| !(open && p.z >= lid);
+    let walls = sample_part_cached(&format!("{shape:?} open_top={open}"), &shape, &params, &keep)
         .into_iter()
-        .filter(|p| !(c.open_top && p[2] >= lid))
         .map(|p| to_vec3([p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]))
         .collect();
     (walls, offset)

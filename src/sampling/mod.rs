@@ -61,7 +61,17 @@ pub struct SampledSurface {
 /// Samples the zero set of `ls`: Algorithm 1, relaxation, then the maximality pass
 /// (relaxation opens gaps that the pass fills, so coverage holds at the end).
 pub fn sample(ls: &dyn LevelSet, p: &SamplingParams) -> SampledSurface {
-    let surf = LevelSetSurface { level_set: ls, tol: 1e-5 * p.seed.radius };
+    sample_part(ls, p, &|_| true)
+}
+
+/// [`sample`] restricted to the part of the surface where `keep` holds: every stage
+/// rejects points outside it, so the part's cut edges are covered too.
+pub fn sample_part(
+    ls: &dyn LevelSet,
+    p: &SamplingParams,
+    keep: &(dyn Fn(&level_set::P3) -> bool + Sync),
+) -> SampledSurface {
+    let surf = LevelSetSurface { level_set: ls, tol: 1e-5 * p.seed.radius, keep };
     let t0 = Instant::now();
     let mut set = seed_and_grow(ls, &surf, &p.seed);
     let t1 = Instant::now();

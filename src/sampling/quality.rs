@@ -49,6 +49,19 @@ pub fn nearest_sample(set: &SampleSet, p: &P3, reach: f64) -> f64 {
 
 /// Measures `set` on the zero set of `ls`, probing coverage with `probes` random points.
 pub fn measure(set: &SampleSet, ls: &dyn LevelSet, area: Option<f64>, probes: usize, seed: u64) -> Quality {
+    measure_part(set, ls, area, probes, seed, &|_| true)
+}
+
+/// [`measure`] on the part of the surface where `keep` holds (coverage is probed there
+/// only; `area` is that part's).
+pub fn measure_part(
+    set: &SampleSet,
+    ls: &dyn LevelSet,
+    area: Option<f64>,
+    probes: usize,
+    seed: u64,
+    keep: &(dyn Fn(&P3) -> bool + Sync),
+) -> Quality {
     let r = set.radius();
     let nn: Vec<f64> = (0..set.points.len() as u32)
         .into_par_iter()
@@ -58,7 +71,7 @@ pub fn measure(set: &SampleSet, ls: &dyn LevelSet, area: Option<f64>, probes: us
             best.sqrt()
         })
         .collect();
-    let pts = random_surface_points(ls, probes, 1e-6 * r, seed);
+    let pts: Vec<P3> = random_surface_points(ls, probes, 1e-6 * r, seed).into_iter().filter(|p| keep(p)).collect();
     let gap = pts.par_iter().map(|p| nearest_sample(set, p, 4.0 * r)).reduce(|| 0.0, f64::max);
     let finite: Vec<f64> = nn.iter().copied().filter(|d| d.is_finite()).collect();
     Quality {

@@ -13,15 +13,17 @@ pub trait Surface: Sync {
     fn normal(&self, p: &P3) -> P3;
 }
 
-/// The zero set of a level set, projected to within `tol`.
+/// The part of a level set's zero set where `keep` holds, projected to within `tol`
+/// (a tank without its lid is a box's surface without the top face).
 pub struct LevelSetSurface<'a> {
     pub level_set: &'a dyn LevelSet,
     pub tol: f64,
+    pub keep: &'a (dyn Fn(&P3) -> bool + Sync),
 }
 
 impl Surface for LevelSetSurface<'_> {
     fn project(&self, p: P3) -> Option<P3> {
-        self.level_set.project(p, self.tol)
+        self.level_set.project(p, self.tol).filter(|q| (self.keep)(q))
     }
     fn normal(&self, p: &P3) -> P3 {
         let g = self.level_set.grad(p);
