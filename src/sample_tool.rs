@@ -94,7 +94,7 @@ fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64) -> anyhow::Result<V
             name: s.name,
             link: s.link,
             kind,
-            origin: s.origin,
+            origin: s.link_pose * s.origin,
             level_set,
             area,
             signed,
@@ -133,6 +133,7 @@ pub fn run(
                 link: String::new(),
                 name: input.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
                 origin: Isometry3::identity(),
+                link_pose: Isometry3::identity(),
                 shape: ShapeSource::Mesh { path: PathBuf::from(input), scale: [1.0; 3] },
             };
             (jobs_for_shapes(vec![shape], r)?, r)
@@ -220,7 +221,8 @@ pub fn run(
     Ok(())
 }
 
-/// ASCII PLY with each sample's position (in the link's frame) and shape index.
+/// ASCII PLY with each sample's position (in the root link's frame, joints at zero)
+/// and shape index.
 fn write_ply(path: &Path, pts: &[(P3, usize)]) -> std::io::Result<()> {
     use std::fmt::Write;
     let mut s = String::new();

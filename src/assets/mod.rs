@@ -35,6 +35,8 @@ pub struct CollisionShape {
     /// The element's name, or `LINK/collision_K`.
     pub name: String,
     pub origin: Isometry3<f64>,
+    /// The link's pose in the root link's frame with every joint at zero.
+    pub link_pose: Isometry3<f64>,
     pub shape: ShapeSource,
 }
 
@@ -84,6 +86,7 @@ pub fn collision_shapes(path: &Path, package_paths: &[PathBuf]) -> Result<Vec<Co
     let robot =
         urdf_rs::read_from_string(&text).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
     let dir = path.parent().unwrap_or(Path::new("."));
+    let poses = link_poses(&robot).map_err(|why| AssetError::Urdf { file: file.clone(), why })?;
     let mut out = Vec::new();
     for link in &robot.links {
         for (k, c) in link.collision.iter().enumerate() {
@@ -130,9 +133,43 @@ pub fn collision_shapes(path: &Path, package_paths: &[PathBuf]) -> Result<Vec<Co
                 link: link.name.clone(),
                 name: c.name.clone().unwrap_or_else(|| format!("{}/collision_{k}", link.name)),
                 origin: pose(c.origin.xyz.0, c.origin.rpy.0),
+                link_pose: poses.get(&link.name).copied().unwrap_or_else(Isometry3::identity),
                 shape,
             });
         }
     }
     Ok(out)
+}
+
+/// Pose of every link in the root link's frame with all joints at zero: the product of
+/// joint origins down the tree. Errors on a joint naming an unknown link, or a loop.
+pub fn link_poses(robot: &urdf_rs::Robot) -> Result<std::collections::HashMap<String, Isometry3<f64>>, String> {
+    use std::collections::HashMap;
+    let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let mut parent_of: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+    for j in &robot.joints {
+        for l in [&j.parent.link, &j.child.link] {
+            if !names.contains(&l.as_str()) {
+                return Err(format!("joint `{}` names link `{l}`, which the URDF does not define", j.name));
+            }
+        }
+        if parent_of.insert(j.child.link.as_str(), j).is_some() {
+            return Err(format!("link `{}` is the child of two joints", j.child.link));
+        }
+    }
+    let mut poses = HashMap::new();
+    for &name in &names {
+        let mut chain = Vec::new();
+        let mut at = name;
+        while let Some(j) = parent_of.get(at) {
+            chain.push(pose(j.origin.xyz.0, j.origin.rpy.0));
+            at = j.parent.link.as_str();
+            if chain.len() > names.len() {
+                return Err(format!("the joints form a loop through link `{name}`"));
+            }
+        }
+        let p = chain.iter().rev().fold(Isometry3::identity(), |acc, t| acc * t);
+        poses.insert(name.to_string(), p);
+    }
+    Ok(poses)
 }
