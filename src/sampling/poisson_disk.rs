@@ -8,9 +8,9 @@
 //! 2. Growth: from each new sample, k random tangent steps of e r (e = 1.085, so that
 //!    projection on a curved surface still leaves the step at least r) are projected
 //!    and kept when they keep the criterion; kept ones grow in turn.
-//! 3. Maximality (ours; the paper stops at 2): every sample sweeps a ring of directions
-//!    at 1.001 r to 1.05 r and adds whatever still fits, so that no surface point is
-//!    left farther than about r from a sample.
+//! 3. Maximality (ours; the paper stops at 2): every sample sweeps rings of 40
+//!    directions at 1.001 r and 1.04 r and adds whatever still fits, so that no surface
+//!    point is left farther than about r from a sample.
 
 use super::level_set::{LevelSet, P3};
 use super::surface::{tangent_frame, SampleSet, Surface};
@@ -92,26 +92,27 @@ fn grow(set: &mut SampleSet, surf: &dyn Surface, start: u32, p: &SeedParams, rng
 }
 
 /// Adds samples wherever a ring around an existing one still has room, until none
-/// does: the set becomes maximal up to the ring's resolution (64 directions).
+/// does: the set becomes maximal up to the rings' resolution.
 pub fn make_maximal(set: &mut SampleSet, surf: &dyn Surface, rng: &mut SplitMix64) -> usize {
-    const STEPS: [f64; 3] = [1.001, 1.02, 1.05];
+    const STEPS: [f64; 2] = [1.001, 1.04];
+    const DIRECTIONS: usize = 40;
     let r = set.radius();
     let before = set.points.len();
     let mut i = 0;
     while i < set.points.len() {
         let x = set.points[i];
         // A ring point within 1.05 r of x conflicts only with samples within 2.05 r of x.
-        let mut near = set.near(&x, (STEPS[2] + 1.0) * r, i as u32);
+        let mut near = set.near(&x, (STEPS[1] + 1.0) * r, i as u32);
         near.push(i as u32);
         let (t1, t2) = tangent_frame(&surf.normal(&x));
         let phase = std::f64::consts::TAU * rng.next_f64();
         for step in STEPS {
-            for j in 0..64 {
-                let a = phase + std::f64::consts::TAU * j as f64 / 64.0;
+            for j in 0..DIRECTIONS {
+                let a = phase + std::f64::consts::TAU * j as f64 / DIRECTIONS as f64;
                 if let Some(q) = surf.project(x + (t1 * a.cos() + t2 * a.sin()) * (step * r)) {
                     // Projection may carry q away from the ring; beyond the list's reach
                     // ask the grid.
-                    let fits = if (q - x).norm() <= STEPS[2] * r {
+                    let fits = if (q - x).norm() <= STEPS[1] * r {
                         set.conflicts_among(&q, &near) == 0
                     } else {
                         set.accepts(&q)

@@ -50,8 +50,7 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
         // Moves are at most r / 2, so a sample that conflicts with sample i's proposal,
         // during or after the sweep, was within 2 r of i before it: one neighbour list
         // per sweep serves the density, the proposals' checks and the count.
-        let lists: Vec<Vec<u32>> =
-            (0..n as u32).into_par_iter().map(|i| set.near(&set.points[i as usize], h, i)).collect();
+        let lists = set.neighbour_lists(h);
         let dens: Vec<(f64, P3)> = (0..n)
             .into_par_iter()
             .map(|i| {
