@@ -151,19 +151,24 @@ pub fn sampling2d(out_dir: &Path, iterations: u32) -> anyhow::Result<()> {
     std::fs::write(out_dir.join("sampling2d.json"), serde_json::to_string_pretty(&runs)?)?;
     println!("plot: {}, data: {}", svg_path.display(), out_dir.join("sampling2d.json").display());
 
+    // The issue's "about 36k samples" at r = 0.01 matches hexagonal packing at a
+    // spacing of 2 r; a Poisson-disk set with minimum distance r has about 97k. Both
+    // radii are timed.
     let sphere = crate::sampling::level_set::Primitive::Sphere { radius: 1.0 };
-    let t0 = Instant::now();
-    let s = sample(&sphere, &SamplingParams::paper(0.01, 1));
-    let wall = t0.elapsed().as_secs_f64();
-    println!(
-        "unit sphere, r = 0.01, {} threads: {} samples; seeding {:.3} s, 30 relaxation sweeps {:.3} s \
-         (seed + relax {:.3} s), maximality pass {:.3} s, total {wall:.3} s",
-        rayon::current_num_threads(),
-        s.set.points.len(),
-        s.seconds[0],
-        s.seconds[1],
-        s.seconds[0] + s.seconds[1],
-        s.seconds[2]
-    );
+    for r in [0.01, 0.02] {
+        let t0 = Instant::now();
+        let s = sample(&sphere, &SamplingParams::paper(r, 1));
+        let wall = t0.elapsed().as_secs_f64();
+        println!(
+            "unit sphere, Poisson radius {r}, {} threads: {} samples; seeding {:.3} s, 30 relaxation sweeps {:.3} s \
+             (seed + relax {:.3} s), maximality pass {:.3} s, total {wall:.3} s",
+            rayon::current_num_threads(),
+            s.set.points.len(),
+            s.seconds[0],
+            s.seconds[1],
+            s.seconds[0] + s.seconds[1],
+            s.seconds[2]
+        );
+    }
     Ok(())
 }

@@ -17,6 +17,10 @@ use super::surface::{tangent_frame, SampleSet, Surface};
 use crate::util::SplitMix64;
 use rayon::prelude::*;
 
+/// Work items below which a parallel loop stays on one thread (the 2D test's 100
+/// points would otherwise spend most of their time in rayon's hand-offs).
+const MIN_PAR: usize = 512;
+
 /// Support of the relaxation kernel in units of r: about six neighbours on a surface.
 const SUPPORT: f64 = 2.0;
 
@@ -53,6 +57,7 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
         let lists = set.neighbour_lists(h);
         let dens: Vec<(f64, P3)> = (0..n)
             .into_par_iter()
+            .with_min_len(MIN_PAR)
             .map(|i| {
                 let x = set.points[i];
                 let (mut rho, mut grad) = (0.0, P3::zeros());
@@ -68,6 +73,7 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
         let mean = dens.iter().map(|d| d.0).sum::<f64>() / n.max(1) as f64;
         let proposals: Vec<Option<P3>> = (0..n)
             .into_par_iter()
+            .with_min_len(MIN_PAR)
             .map(|i| {
                 let (rho, grad) = dens[i];
                 let g = grad.norm();
@@ -91,8 +97,13 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
             }
         }
         log.accepted.push(accepted);
-        log.violations
-            .push((0..n).into_par_iter().filter(|&i| set.conflicts_among(&set.points[i], &lists[i]) > 0).count());
+        log.violations.push(
+            (0..n)
+                .into_par_iter()
+                .with_min_len(MIN_PAR)
+                .filter(|&i| set.conflicts_among(&set.points[i], &lists[i]) > 0)
+                .count(),
+        );
     }
     log
 }

@@ -90,6 +90,9 @@ pub struct SampleSet {
 
 const NONE: u32 = u32::MAX;
 
+/// Work items below which a parallel loop stays on one thread.
+const MIN_PAR: usize = 512;
+
 /// Cell size of [`SampleSet`] in units of r.
 pub const CELL_REACH: f64 = 2.1;
 
@@ -211,6 +214,7 @@ impl SampleSet {
         let r2 = reach * reach;
         let per_cell: Vec<Vec<(u32, Vec<u32>)>> = (0..starts.len() - 1)
             .into_par_iter()
+            .with_min_len(MIN_PAR)
             .map(|c| {
                 let c3 = self.cell(&sorted_pts[starts[c]]);
                 let mut around: Vec<usize> = Vec::with_capacity(27);
