@@ -12,7 +12,7 @@ const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e
 
 /// A line chart with axes, ticks, labels and a legend, as SVG text.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
-    let (w, h, ml, mr, mt, mb) = (720.0, 440.0, 70.0, 180.0, 40.0, 50.0);
+    let (w, h, ml, mr, mt, mb) = (800.0, 440.0, 70.0, 260.0, 40.0, 50.0);
     let all = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, f64::NEG_INFINITY);
     for &(x, y) in all {
