@@ -230,7 +230,7 @@ impl SampleSet {
                 (starts[c]..starts[c + 1])
                     .map(|a| {
                         let x = sorted_pts[a];
-                        let mut list = Vec::new();
+                        let mut list = Vec::with_capacity(16);
                         for &s in &around {
                             for b in starts[s]..starts[s + 1] {
                                 if b != a && (sorted_pts[b] - x).norm_squared() < r2 {
