@@ -54,14 +54,16 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
         // Moves are at most r / 2, so a sample that conflicts with sample i's proposal,
         // during or after the sweep, was within 2 r of i before it: one neighbour list
         // per sweep serves the density, the proposals' checks and the count.
-        let lists = set.neighbour_lists(h);
+        let keys = set.sort_by_cell();
+        let (off, idx) = set.neighbour_csr(&keys, h);
+        let list = |i: usize| &idx[off[i] as usize..off[i + 1] as usize];
         let dens: Vec<(f64, P3)> = (0..n)
             .into_par_iter()
             .with_min_len(MIN_PAR)
             .map(|i| {
                 let x = set.points[i];
                 let (mut rho, mut grad) = (0.0, P3::zeros());
-                for &j in &lists[i] {
+                for &j in list(i) {
                     let d = x - set.points[j as usize];
                     let (w, s) = kernel_and_slope(d.norm_squared(), h2);
                     rho += w;
@@ -88,8 +90,8 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
         let mut accepted = 0;
         for (i, q) in proposals.into_iter().enumerate() {
             if let Some(q) = q {
-                let now = set.conflicts_among(&set.points[i], &lists[i]);
-                let then = set.conflicts_among(&q, &lists[i]);
+                let now = set.conflicts_among(&set.points[i], list(i));
+                let then = set.conflicts_among(&q, list(i));
                 if then == 0 || (now > 0 && then <= now) {
                     set.relocate(i as u32, q);
                     accepted += 1;
@@ -101,7 +103,7 @@ pub fn relax_density_gradient(set: &mut SampleSet, surf: &dyn Surface, iteration
             (0..n)
                 .into_par_iter()
                 .with_min_len(MIN_PAR)
-                .filter(|&i| set.conflicts_among(&set.points[i], &lists[i]) > 0)
+                .filter(|&i| set.conflicts_among(&set.points[i], list(i)) > 0)
                 .count(),
         );
     }

@@ -192,64 +192,92 @@ impl SampleSet {
         }
     }
 
-    /// For every sample, the others closer than `reach` (at most the cell size), in
-    /// one pass: samples sorted by cell, each occupied cell's 27 neighbours looked up
-    /// once, and candidates read from contiguous runs (about 4x faster than a query
-    /// per sample).
-    pub fn neighbour_lists(&self, reach: f64) -> Vec<Vec<u32>> {
-        assert!(reach <= CELL_REACH * self.radius * (1.0 + 1e-12), "reach within one cell");
+    /// Reorders the samples by grid cell (ties by old index, so deterministically) and
+    /// rebuilds the cell chains as contiguous runs. Returns the sorted cell keys.
+    /// Sample indices change.
+    pub fn sort_by_cell(&mut self) -> Vec<u64> {
         let n = self.points.len();
-        let mut keyed: Vec<(u64, u32)> = (0..n).map(|i| (Self::key(self.cell(&self.points[i])), i as u32)).collect();
-        keyed.par_sort_unstable();
-        let mut starts: Vec<usize> = Vec::new();
-        let mut slot: HashMap<u64, u32, BuildHasherDefault<CellHasher>> = HashMap::default();
-        for (k, &(key, _)) in keyed.iter().enumerate() {
-            if k == 0 || keyed[k - 1].0 != key {
-                slot.insert(key, starts.len() as u32);
-                starts.push(k);
-            }
-        }
-        starts.push(n);
-        let sorted_pts: Vec<P3> = keyed.iter().map(|&(_, i)| self.points[i as usize]).collect();
-        let r2 = reach * reach;
-        let per_cell: Vec<Vec<(u32, Vec<u32>)>> = (0..starts.len() - 1)
+        let mut keyed: Vec<(u64, u32)> = (0..n)
             .into_par_iter()
             .with_min_len(MIN_PAR)
-            .map(|c| {
-                let c3 = self.cell(&sorted_pts[starts[c]]);
-                let mut around: Vec<usize> = Vec::with_capacity(27);
-                for dz in -1..=1 {
-                    for dy in -1..=1 {
-                        for dx in -1..=1 {
-                            if let Some(&s) = slot.get(&Self::key([c3[0] + dx, c3[1] + dy, c3[2] + dz])) {
-                                around.push(s as usize);
-                            }
-                        }
-                    }
-                }
-                (starts[c]..starts[c + 1])
-                    .map(|a| {
-                        let x = sorted_pts[a];
-                        let mut list = Vec::with_capacity(16);
-                        for &s in &around {
-                            for b in starts[s]..starts[s + 1] {
-                                if b != a && (sorted_pts[b] - x).norm_squared() < r2 {
-                                    list.push(keyed[b].1);
+            .map(|i| (Self::key(self.cell(&self.points[i])), i as u32))
+            .collect();
+        keyed.par_sort_unstable();
+        self.points = keyed.iter().map(|&(_, i)| self.points[i as usize]).collect();
+        self.head.clear();
+        self.next = vec![NONE; n];
+        for k in 0..n {
+            if k + 1 < n && keyed[k + 1].0 == keyed[k].0 {
+                self.next[k] = (k + 1) as u32;
+            }
+            if k == 0 || keyed[k - 1].0 != keyed[k].0 {
+                self.head.insert(keyed[k].0, k as u32);
+            }
+        }
+        keyed.into_iter().map(|(k, _)| k).collect()
+    }
+
+    /// Flat neighbour lists of a set sorted by [`Self::sort_by_cell`] (`keys` is what it
+    /// returned): the others closer than `reach` (at most the cell size) to sample i are
+    /// `idx[off[i]..off[i + 1]]`. Each occupied cell looks up its 27 neighbours once and
+    /// reads their samples as contiguous runs.
+    pub fn neighbour_csr(&self, keys: &[u64], reach: f64) -> (Vec<u32>, Vec<u32>) {
+        assert!(reach <= CELL_REACH * self.radius * (1.0 + 1e-12), "reach within one cell");
+        let n = self.points.len();
+        let mut runs: Vec<usize> = (0..n).filter(|&k| k == 0 || keys[k - 1] != keys[k]).collect();
+        runs.push(n);
+        let run_end = |start: usize| -> usize {
+            let mut e = start + 1;
+            while e < n && keys[e] == keys[start] {
+                e += 1;
+            }
+            e
+        };
+        let r2 = reach * reach;
+        let pts = &self.points;
+        let parts: Vec<(Vec<u32>, Vec<u32>)> = runs[..runs.len() - 1]
+            .par_chunks(64)
+            .map(|chunk| {
+                let (mut idx, mut counts) = (Vec::new(), Vec::new());
+                let mut around: Vec<(usize, usize)> = Vec::with_capacity(27);
+                for &start in chunk {
+                    let c3 = self.cell(&pts[start]);
+                    around.clear();
+                    for dz in -1..=1 {
+                        for dy in -1..=1 {
+                            for dx in -1..=1 {
+                                if let Some(&s) = self.head.get(&Self::key([c3[0] + dx, c3[1] + dy, c3[2] + dz])) {
+                                    around.push((s as usize, run_end(s as usize)));
                                 }
                             }
                         }
-                        (keyed[a].1, list)
-                    })
-                    .collect()
+                    }
+                    for a in start..run_end(start) {
+                        let x = pts[a];
+                        let before = idx.len();
+                        for &(s, e) in &around {
+                            for (b, p) in pts[s..e].iter().enumerate() {
+                                if s + b != a && (p - x).norm_squared() < r2 {
+                                    idx.push((s + b) as u32);
+                                }
+                            }
+                        }
+                        counts.push((idx.len() - before) as u32);
+                    }
+                }
+                (idx, counts)
             })
             .collect();
-        let mut lists = vec![Vec::new(); n];
-        for cell in per_cell {
-            for (i, l) in cell {
-                lists[i as usize] = l;
+        let mut off = Vec::with_capacity(n + 1);
+        off.push(0u32);
+        let mut idx = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+        for (i, c) in parts {
+            idx.extend_from_slice(&i);
+            for k in c {
+                off.push(off[off.len() - 1] + k);
             }
         }
-        lists
+        (off, idx)
     }
 
     /// Indices of the samples other than `skip` closer than `reach` to `p`.
