@@ -9,7 +9,7 @@ use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive, P3};
 use crate::sampling::poisson_disk::SeedParams;
 use crate::sampling::{sample_part, Relaxation, SamplingParams};
 use crate::scene::{RelaxationKind, Scene, TimeStepping};
-use crate::sph::boundary_akinci2012::wall_offset;
+use crate::sph::boundary_akinci2012::{akinci_psi, wall_offset, BoundarySource, STATIC};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::{FluidWorld, Real, Vec3, WcsphParams};
 use crate::time::{DtLimit, Stepper};
@@ -148,7 +148,9 @@ impl Simulation {
         let domain_min = to_vec3([c.min[0] - out, c.min[1] - out, c.min[2] - out]);
         let domain_max = to_vec3([c.max[0] + out, c.max[1] + out, top]);
         let fluid_initial = x.len();
-        let world = FluidWorld::new(params, x, v, walls, domain_min, domain_max);
+        let mut boundary = BoundarySource::default();
+        boundary.push(&walls, &akinci_psi(&walls, &CubicSpline::new(params.h), params.rho0), STATIC);
+        let world = FluidWorld::new(params, x, v, boundary, domain_min, domain_max);
 
         let stepper = match scene.time_stepping {
             TimeStepping::Constant { dt } => Stepper::Constant { dt },

@@ -6,6 +6,8 @@ use common::{repo_path, run_scene};
 use fluidrig::sampling::level_set::Primitive;
 use fluidrig::scene::Scene;
 use fluidrig::sim::{sample_cached, sampling_params, wall_sheet_offset};
+use fluidrig::sph::boundary_akinci2012::{akinci_psi, BoundarySource, STATIC};
+use fluidrig::sph::kernel::CubicSpline;
 use fluidrig::sph::{FluidWorld, Real, Vec3, WcsphParams};
 
 /// Mean rho / rho0 - 1 over the particles that `pick` selects.
@@ -74,7 +76,9 @@ fn fluid_at_rest_in_a_sampled_sphere_sees_rho0_in_its_first_layer_and_stays_insi
     let n0 = x.len();
     let v = vec![Vec3::zeros(); n0];
     let lim = (radius + 2.0 * h) as Real;
-    let mut w = FluidWorld::new(params, x, v, walls, Vec3::repeat(-lim), Vec3::repeat(lim));
+    let mut boundary = BoundarySource::default();
+    boundary.push(&walls, &akinci_psi(&walls, &CubicSpline::new(params.h), params.rho0), STATIC);
+    let mut w = FluidWorld::new(params, x, v, boundary, Vec3::repeat(-lim), Vec3::repeat(lim));
     // Settle, damped as the hydrostatic scene does, then run undamped.
     let dt = (0.2 * h / c_s) as Real;
     let steps = (0.6 / dt as f64) as usize;

@@ -11,44 +11,97 @@ use super::kernel::CubicSpline;
 use super::Vec3;
 use rayon::prelude::*;
 
-/// Boundary particles, sorted by cell, with their volumes.
+/// Marks a boundary particle that belongs to no moving body (the static container).
+pub const STATIC: u32 = u32::MAX;
+
+/// Psi_k = rho0 V_k of each of `points`, all of one body: V_k = 1 / sum_k' W_kk' over
+/// that body's particles only, so a body's volumes do not change as it moves.
+pub fn akinci_psi(points: &[Vec3], kernel: &CubicSpline, rho0: f32) -> Vec<f32> {
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let (lo, hi) = points.iter().fold((points[0], points[0]), |(l, h), p| (l.inf(p), h.sup(p)));
+    let h = kernel.support();
+    let mut grid = Grid::new(lo - Vec3::repeat(h), hi + Vec3::repeat(h), h, 1);
+    let keys: Vec<u32> = points.iter().map(|p| grid.cell_of(p)).collect();
+    let mut order = Vec::new();
+    grid.sort(&keys, &mut order);
+    let sorted: Vec<Vec3> = order.iter().map(|&i| points[i as usize]).collect();
+    let h2 = h * h;
+    let psi_sorted: Vec<f32> = sorted
+        .par_iter()
+        .map(|xk| {
+            let mut sum = 0.0f32;
+            grid.for_each_range(xk, |r| {
+                for xl in &sorted[r] {
+                    let r2 = (xk - xl).norm_squared();
+                    if r2 < h2 {
+                        sum += kernel.w(r2.sqrt());
+                    }
+                }
+            });
+            rho0 / sum
+        })
+        .collect();
+    let mut psi = vec![0.0; points.len()];
+    for (k, &i) in order.iter().enumerate() {
+        psi[i as usize] = psi_sorted[k];
+    }
+    psi
+}
+
+/// Boundary particles in source order: the static container first, then each body's
+/// samples; the coupling rewrites the moving ones' positions and velocities each step.
+#[derive(Debug, Clone, Default)]
+pub struct BoundarySource {
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    pub psi: Vec<f32>,
+    /// Body index of each particle, or [`STATIC`].
+    pub body: Vec<u32>,
+}
+
+impl BoundarySource {
+    /// Appends particles of one body (or [`STATIC`]) with their Psi; returns their range.
+    pub fn push(&mut self, x: &[Vec3], psi: &[f32], body: u32) -> std::ops::Range<usize> {
+        let start = self.x.len();
+        self.x.extend_from_slice(x);
+        self.v.extend(std::iter::repeat_n(Vec3::zeros(), x.len()));
+        self.psi.extend_from_slice(psi);
+        self.body.extend(std::iter::repeat_n(body, x.len()));
+        start..self.x.len()
+    }
+}
+
+/// Boundary particles sorted by cell, as the fluid passes read them.
 #[derive(Debug, Clone)]
 pub struct BoundaryParticles {
     /// World positions.
     pub x: Vec<Vec3>,
-    /// Velocity of the surface at each particle (zero for the static container).
+    /// Velocity of the surface at each particle.
     pub v: Vec<Vec3>,
     /// Psi_k = rho0 V_k.
     pub psi: Vec<f32>,
+    /// Body index, or [`STATIC`].
+    pub body: Vec<u32>,
     /// The grid the particles are sorted into.
     pub grid: Grid,
 }
 
 impl BoundaryParticles {
-    /// Sorts `points` into `grid` and computes their Akinci volumes.
-    pub fn new(points: Vec<Vec3>, mut grid: Grid, kernel: &CubicSpline, rho0: f32) -> Self {
-        let keys: Vec<u32> = points.iter().map(|p| grid.cell_of(p)).collect();
+    /// `src` sorted into `grid`.
+    pub fn sorted(src: &BoundarySource, mut grid: Grid) -> Self {
+        let keys: Vec<u32> = src.x.iter().map(|p| grid.cell_of(p)).collect();
         let mut order = Vec::new();
         grid.sort(&keys, &mut order);
-        let x: Vec<Vec3> = order.iter().map(|&i| points[i as usize]).collect();
-        let h2 = kernel.support() * kernel.support();
-        let psi = x
-            .par_iter()
-            .map(|xk| {
-                let mut sum = 0.0f32;
-                grid.for_each_range(xk, |r| {
-                    for xl in &x[r] {
-                        let r2 = (xk - xl).norm_squared();
-                        if r2 < h2 {
-                            sum += kernel.w(r2.sqrt());
-                        }
-                    }
-                });
-                rho0 / sum
-            })
-            .collect();
-        let v = vec![Vec3::zeros(); x.len()];
-        BoundaryParticles { x, v, psi, grid }
+        let pick = |i: &u32| *i as usize;
+        BoundaryParticles {
+            x: order.iter().map(|i| src.x[pick(i)]).collect(),
+            v: order.iter().map(|i| src.v[pick(i)]).collect(),
+            psi: order.iter().map(|i| src.psi[pick(i)]).collect(),
+            body: order.iter().map(|i| src.body[pick(i)]).collect(),
+            grid,
+        }
     }
 
     /// Number of boundary particles.

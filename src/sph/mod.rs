@@ -8,7 +8,7 @@ pub mod kernel;
 pub mod neighbours;
 pub mod wcsph;
 
-use boundary_akinci2012::BoundaryParticles;
+use boundary_akinci2012::{BoundaryParticles, BoundarySource};
 use grid::{Grid, DROP};
 use kernel::CubicSpline;
 use neighbours::NeighbourLists;
@@ -69,7 +69,14 @@ pub struct FluidWorld {
     pub params: WcsphParams,
     pub kernel: CubicSpline,
     pub fluid: FluidParticles,
+    /// Boundary particles in source order (the coupling moves bodies' ones here).
+    pub boundary_source: BoundarySource,
+    /// The same, sorted by cell for the passes.
     pub boundary: BoundaryParticles,
+    /// Centre of mass of each body, about which `body_forces` takes torques.
+    pub body_com: Vec<Vec3>,
+    /// Force and torque of the fluid on each body from the last force pass (f64 sums).
+    pub body_forces: Vec<[nalgebra::Vector3<f64>; 2]>,
     pub grid: Grid,
     pub lists: NeighbourLists,
     /// Particles outside `domain_min..domain_max` are removed and counted here.
@@ -87,7 +94,7 @@ impl FluidWorld {
         params: WcsphParams,
         x: Vec<Vec3>,
         v: Vec<Vec3>,
-        boundary_points: Vec<Vec3>,
+        boundary: BoundarySource,
         domain_min: Vec3,
         domain_max: Vec3,
     ) -> FluidWorld {
@@ -95,7 +102,14 @@ impl FluidWorld {
         let kernel = CubicSpline::new(h);
         let margin = Vec3::repeat(h);
         let grid = Grid::new(domain_min - margin, domain_max + margin, h, GRID_REACH);
-        let boundary = BoundaryParticles::new(boundary_points, grid.clone(), &kernel, params.rho0);
+        let sorted = BoundaryParticles::sorted(&boundary, grid.clone());
+        let bodies = boundary
+            .body
+            .iter()
+            .filter(|&&b| b != boundary_akinci2012::STATIC)
+            .map(|&b| b as usize + 1)
+            .max()
+            .unwrap_or(0);
         let n = x.len();
         let fluid = FluidParticles {
             x,
@@ -109,7 +123,10 @@ impl FluidWorld {
             params,
             kernel,
             fluid,
-            boundary,
+            boundary_source: boundary,
+            boundary: sorted,
+            body_com: vec![Vec3::zeros(); bodies],
+            body_forces: vec![[nalgebra::Vector3::zeros(); 2]; bodies],
             grid,
             lists: NeighbourLists::default(),
             domain_min,
@@ -145,6 +162,12 @@ impl FluidWorld {
         self.fluid.permute(&self.order);
         let h = self.params.h;
         self.lists.build(&self.fluid.x, &self.grid, &self.boundary.x, &self.boundary.grid, h);
+    }
+
+    /// Re-sorts the boundary after the coupling moved bodies' particles in
+    /// `boundary_source`.
+    pub fn rebuild_boundary(&mut self) {
+        self.boundary = BoundaryParticles::sorted(&self.boundary_source, self.boundary.grid.clone());
     }
 
     /// Densities and pressures (see [`wcsph::compute_densities`]).

@@ -13,8 +13,11 @@
 //!
 //! h is the kernel's support radius throughout, so alpha and sigma are relative to it.
 
+use super::boundary_akinci2012::STATIC;
 use super::neighbours::BLOCK;
 use super::{FluidWorld, Vec3};
+
+type V64 = nalgebra::Vector3<f64>;
 use rayon::prelude::*;
 
 /// Constants of the WCSPH model, in SI units.
@@ -99,7 +102,10 @@ pub fn compute_densities(w: &mut FluidWorld) {
 }
 
 /// Accelerations of every fluid particle: gravity, pressure, viscosity, boundary
-/// pressure and friction.
+/// pressure and friction. The boundary terms' reactions, -m a_ik on boundary particle
+/// k (Akinci 2012 eq. 14), are summed per body into force and torque about the body's
+/// centre of mass, block by block in a fixed order so the sums do not depend on the
+/// thread count.
 pub fn compute_accelerations(w: &mut FluidWorld) {
     let k = w.kernel;
     let prm = w.params;
@@ -107,44 +113,73 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
     let h = prm.h;
     let eps = 0.01 * h * h;
     let c = prm.sound_speed;
+    let nb = w.body_com.len();
+    let coms = &w.body_com;
     let (x, v, rho, p) = (&w.fluid.x, &w.fluid.v, &w.fluid.rho, &w.fluid.p);
-    let (bx, bv, psi) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi);
-    w.fluid.a.par_chunks_mut(BLOCK).zip(w.lists.blocks.par_iter()).enumerate().for_each(|(b, (acc, blk))| {
-        for l in 0..acc.len() {
-            let i = b * BLOCK + l;
-            let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-            let p_raw = p[i];
-            let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
-            let mut a = Vec3::zeros();
-            for &j in blk.fluid_of(l) {
-                let j = j as usize;
-                let d = xi - x[j];
-                let r2 = d.norm_squared();
-                let r = r2.sqrt();
-                let rhoj = rho[j];
-                let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
-                let vd = (vi - v[j]).dot(&d);
-                if vd < 0.0 {
-                    let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
-                    s += -nu * vd / (r2 + eps);
+    let (bx, bv, psi, bbody) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi, &w.boundary.body);
+    let per_block: Vec<Vec<[V64; 2]>> = w
+        .fluid
+        .a
+        .par_chunks_mut(BLOCK)
+        .zip(w.lists.blocks.par_iter())
+        .enumerate()
+        .map(|(b, (acc, blk))| {
+            let mut forces = vec![[V64::zeros(); 2]; nb];
+            for l in 0..acc.len() {
+                let i = b * BLOCK + l;
+                let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+                let p_raw = p[i];
+                let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
+                let mut a = Vec3::zeros();
+                for &j in blk.fluid_of(l) {
+                    let j = j as usize;
+                    let d = xi - x[j];
+                    let r2 = d.norm_squared();
+                    let r = r2.sqrt();
+                    let rhoj = rho[j];
+                    let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
+                    let vd = (vi - v[j]).dot(&d);
+                    if vd < 0.0 {
+                        let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
+                        s += -nu * vd / (r2 + eps);
+                    }
+                    a -= k.grad(d, r) * (m * s);
                 }
-                a -= k.grad(d, r) * (m * s);
-            }
-            let kappa_p = if p_raw >= 0.0 { 2.0 * p_raw / (rhoi * rhoi) } else { prm.adhesion * p_raw / (rhoi * rhoi) };
-            let nu_b = prm.friction * h * c / (2.0 * rhoi);
-            for &kk in blk.bnd_of(l) {
-                let kk = kk as usize;
-                let d = xi - bx[kk];
-                let r2 = d.norm_squared();
-                let r = r2.sqrt();
-                let mut s = kappa_p;
-                let vd = (vi - bv[kk]).dot(&d);
-                if vd < 0.0 {
-                    s += -nu_b * vd / (r2 + eps);
+                let kappa_p =
+                    if p_raw >= 0.0 { 2.0 * p_raw / (rhoi * rhoi) } else { prm.adhesion * p_raw / (rhoi * rhoi) };
+                let nu_b = prm.friction * h * c / (2.0 * rhoi);
+                for &kk in blk.bnd_of(l) {
+                    let kk = kk as usize;
+                    let d = xi - bx[kk];
+                    let r2 = d.norm_squared();
+                    let r = r2.sqrt();
+                    let mut s = kappa_p;
+                    let vd = (vi - bv[kk]).dot(&d);
+                    if vd < 0.0 {
+                        s += -nu_b * vd / (r2 + eps);
+                    }
+                    let a_ik = k.grad(d, r) * (-psi[kk] * s);
+                    a += a_ik;
+                    let body = bbody[kk];
+                    if body != STATIC {
+                        let f = a_ik.map(|c| c as f64) * -(m as f64);
+                        let arm = (bx[kk] - coms[body as usize]).map(|c| c as f64);
+                        let e = &mut forces[body as usize];
+                        e[0] += f;
+                        e[1] += arm.cross(&f);
+                    }
                 }
-                a -= k.grad(d, r) * (psi[kk] * s);
+                acc[l] = a + prm.gravity;
             }
-            acc[l] = a + prm.gravity;
+            forces
+        })
+        .collect();
+    let mut total = vec![[V64::zeros(); 2]; nb];
+    for blk in per_block {
+        for (t, f) in total.iter_mut().zip(blk) {
+            t[0] += f[0];
+            t[1] += f[1];
         }
-    });
+    }
+    w.body_forces = total;
 }
