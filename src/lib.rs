@@ -8,9 +8,11 @@
 pub mod assets;
 pub mod bench;
 pub mod cli;
+pub mod coupling;
 pub mod plot;
 pub mod probes;
 pub mod report;
+pub mod rigid;
 pub mod sample_tool;
 pub mod sampling;
 pub mod scene;

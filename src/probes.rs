@@ -1,6 +1,7 @@
 //! Probes declared in the scene, sampled at their rates of simulated time.
 
-use crate::scene::{Probe, ProbeKind, Scene};
+use crate::coupling::{BodyState, Coupling};
+use crate::scene::{Primitive, Probe, ProbeKind, Scene};
 use crate::sph::interpolation::FluidStats;
 use crate::sph::{FluidWorld, Real, Vec3};
 use serde::Serialize;
@@ -22,6 +23,7 @@ pub struct ProbeSeries {
 pub enum ProbeValues {
     Scalar(Vec<f64>),
     Stats(Vec<FluidStats>),
+    Bodies(Vec<BodyState>),
 }
 
 struct Scheduled {
@@ -36,6 +38,7 @@ pub struct ProbeSet {
     scheduled: Vec<Scheduled>,
     floor_z: Real,
     spacing: Real,
+    container: ([f64; 3], [f64; 3]),
 }
 
 impl ProbeSet {
@@ -50,6 +53,7 @@ impl ProbeSet {
                     ProbeKind::WaterHeight { .. } => ("m", ProbeValues::Scalar(Vec::new())),
                     ProbeKind::SurgeFront { .. } => ("m", ProbeValues::Scalar(Vec::new())),
                     ProbeKind::FluidStats => ("record", ProbeValues::Stats(Vec::new())),
+                    ProbeKind::BodyState { .. } => ("record", ProbeValues::Bodies(Vec::new())),
                 };
                 Scheduled {
                     probe: p.clone(),
@@ -58,12 +62,17 @@ impl ProbeSet {
                 }
             })
             .collect();
-        ProbeSet { scheduled, floor_z: scene.container.min[2] as Real, spacing: scene.solver.spacing() as Real }
+        ProbeSet {
+            scheduled,
+            floor_z: scene.container.min[2] as Real,
+            spacing: scene.solver.spacing() as Real,
+            container: (scene.container.min, scene.container.max),
+        }
     }
 
     /// Samples every probe that is due at time `t` (at most once per call).
-    pub fn sample_due(&mut self, t: f64, world: &FluidWorld) {
-        let (floor_z, spacing) = (self.floor_z, self.spacing);
+    pub fn sample_due(&mut self, t: f64, world: &FluidWorld, coupling: Option<&Coupling>) {
+        let (floor_z, spacing, container) = (self.floor_z, self.spacing, self.container);
         for s in &mut self.scheduled {
             let due = s.next as f64 / s.probe.rate_hz;
             if t + 1e-12 < due {
@@ -84,6 +93,14 @@ impl ProbeSet {
                     v.push(world.surge_front(a, sign, *min_neighbours, spacing))
                 }
                 (ProbeKind::FluidStats, ProbeValues::Stats(v)) => v.push(world.stats()),
+                (ProbeKind::BodyState { body }, ProbeValues::Bodies(v)) => {
+                    // Validation checked the name; a scene always builds its bodies.
+                    if let Some((c, i)) = coupling.and_then(|c| c.index_of(body).map(|i| (c, i))) {
+                        let mut st = c.state(i);
+                        st.submerged_fraction = submerged_fraction(c, i, &st, world, floor_z, spacing, container);
+                        v.push(st);
+                    }
+                }
                 _ => unreachable!("series type is chosen from the probe kind in ProbeSet::new"),
             }
         }
@@ -93,4 +110,42 @@ impl ProbeSet {
     pub fn series(&self) -> Vec<ProbeSeries> {
         self.scheduled.iter().map(|s| s.series.clone()).collect()
     }
+}
+
+/// Fraction of body `i`'s volume below the free surface around it: the water height
+/// averaged at four points three spacings beyond the body's horizontal reach (inside
+/// the tank), against the body's vertical extent. Boxes (any orientation, by the
+/// height of the level between their lowest and highest corner) and spheres (cap volume).
+fn submerged_fraction(
+    c: &Coupling,
+    i: usize,
+    st: &BodyState,
+    world: &FluidWorld,
+    floor_z: Real,
+    spacing: Real,
+    (lo, hi): ([f64; 3], [f64; 3]),
+) -> Option<f64> {
+    let (z0, z1) = c.vertical_extent(i)?;
+    let reach = match c.bodies[i].shape {
+        Primitive::Box { size } => 0.5 * (size[0] * size[0] + size[1] * size[1]).sqrt(),
+        Primitive::Sphere { radius } => radius,
+        _ => return None,
+    } + 3.0 * spacing as f64;
+    let [x, y, _] = st.position_m;
+    let pts = [(x + reach, y), (x - reach, y), (x, y + reach), (x, y - reach)];
+    let levels: Vec<f64> = pts
+        .iter()
+        .map(|&(px, py)| (px.clamp(lo[0], hi[0]), py.clamp(lo[1], hi[1])))
+        .map(|(px, py)| floor_z as f64 + world.water_height_at(px as Real, py as Real, floor_z, spacing))
+        .collect();
+    let level = levels.iter().sum::<f64>() / levels.len() as f64;
+    let h = (level - z0).clamp(0.0, z1 - z0);
+    Some(match c.bodies[i].shape {
+        Primitive::Sphere { radius } => {
+            std::f64::consts::PI * h * h * (3.0 * radius - h)
+                / 3.0
+                / (4.0 / 3.0 * std::f64::consts::PI * radius.powi(3))
+        }
+        _ => h / (z1 - z0),
+    })
 }

@@ -3,6 +3,7 @@
 //! (neighbour lists, densities and pressures belong to the new positions), so probes
 //! and snapshots read it as is.
 
+use crate::coupling::Coupling;
 use crate::probes::ProbeSet;
 use crate::sampling::cache::cached;
 use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive, P3};
@@ -22,6 +23,7 @@ pub enum Phase {
     Forces,
     StepSize,
     Integrate,
+    Rigid,
     Neighbours,
     Density,
     Probes,
@@ -29,14 +31,22 @@ pub enum Phase {
 
 impl Phase {
     /// All phases in order.
-    pub const ALL: [Phase; 6] =
-        [Phase::Forces, Phase::StepSize, Phase::Integrate, Phase::Neighbours, Phase::Density, Phase::Probes];
+    pub const ALL: [Phase; 7] = [
+        Phase::Forces,
+        Phase::StepSize,
+        Phase::Integrate,
+        Phase::Rigid,
+        Phase::Neighbours,
+        Phase::Density,
+        Phase::Probes,
+    ];
     /// Name in reports.
     pub fn name(self) -> &'static str {
         match self {
             Phase::Forces => "forces",
             Phase::StepSize => "step_size",
             Phase::Integrate => "integrate",
+            Phase::Rigid => "rigid",
             Phase::Neighbours => "neighbours",
             Phase::Density => "density",
             Phase::Probes => "probes",
@@ -66,6 +76,8 @@ impl PhaseTimes {
 pub enum SimError {
     #[error("blow-up at step {step} (t = {t:.6} s): {cause}")]
     BlowUp { step: u64, t: f64, cause: String },
+    #[error("cannot build the scene: {0}")]
+    Setup(String),
 }
 
 /// Step-size statistics.
@@ -88,6 +100,8 @@ impl Default for DtStats {
 pub struct Simulation {
     pub scene: Scene,
     pub world: FluidWorld,
+    /// Rigid bodies and their coupling to the fluid, when the scene has bodies.
+    pub coupling: Option<Coupling>,
     pub stepper: Stepper,
     pub probes: ProbeSet,
     /// Simulated time, s.
@@ -104,6 +118,8 @@ pub struct Simulation {
 impl Simulation {
     /// Builds the particles of `scene` and samples the probes at t = 0.
     pub fn new(scene: &Scene) -> Result<Simulation, SimError> {
+        // Physics code below sees only validated input, but a body can still be too thin
+        // to sample: that is reported, not unwrapped.
         let s = &scene.solver;
         let spacing = s.spacing();
         let h = s.support_radius();
@@ -147,10 +163,27 @@ impl Simulation {
         let top = if c.open_top { c.max[2] + (c.max[2] - c.min[2]) } else { c.max[2] + out };
         let domain_min = to_vec3([c.min[0] - out, c.min[1] - out, c.min[2] - out]);
         let domain_max = to_vec3([c.max[0] + out, c.max[1] + out, top]);
-        let fluid_initial = x.len();
+
+        let kernel = CubicSpline::new(params.h);
         let mut boundary = BoundarySource::default();
-        boundary.push(&walls, &akinci_psi(&walls, &CubicSpline::new(params.h), params.rho0), STATIC);
-        let world = FluidWorld::new(params, x, v, boundary, domain_min, domain_max);
+        boundary.push(&walls, &akinci_psi(&walls, &kernel, params.rho0), STATIC);
+        let coupling = if scene.bodies.is_empty() {
+            None
+        } else {
+            let c = Coupling::new(scene, &mut boundary, &kernel, params.rho0, offset, &sampling_params(scene))
+                .map_err(SimError::Setup)?;
+            // Fluid where a body is (or within half a spacing of its surface) makes way.
+            let keep: Vec<bool> = x.iter().map(|p| !inside_any_body(scene, p, 0.5 * spacing)).collect();
+            let mut k = keep.iter();
+            x.retain(|_| *k.next().unwrap_or(&true));
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+            Some(c)
+        };
+        let mut world = FluidWorld::new(params, x, v, boundary, domain_min, domain_max);
+        if let Some(c) = &coupling {
+            c.update_boundary(&mut world);
+        }
 
         let stepper = match scene.time_stepping {
             TimeStepping::Constant { dt } => Stepper::Constant { dt },
@@ -158,10 +191,12 @@ impl Simulation {
                 Stepper::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max }
             }
         };
+        let fluid_initial = world.fluid.len();
         let probes = ProbeSet::new(scene);
         let mut sim = Simulation {
             scene: scene.clone(),
             world,
+            coupling,
             stepper,
             probes,
             t: 0.0,
@@ -173,12 +208,13 @@ impl Simulation {
             settling: false,
         };
         sim.settle()?;
-        sim.probes.sample_due(0.0, &sim.world);
+        sim.probes.sample_due(0.0, &sim.world, sim.coupling.as_ref());
         Ok(sim)
     }
 
     /// The scene's damped run before t = 0, if any: each step scales velocities by
-    /// exp(-dt / damping_time); afterwards time, counters and timings start from zero.
+    /// exp(-dt / damping_time), bodies held in place; afterwards time, counters and
+    /// timings start from zero.
     fn settle(&mut self) -> Result<(), SimError> {
         let Some(st) = self.scene.settle else { return Ok(()) };
         self.settling = true;
@@ -206,6 +242,13 @@ impl Simulation {
         });
         let dt = dt.min(max_dt);
         pt.time(Phase::Integrate, || w.integrate(dt as Real));
+        // Bodies are held where they are while the fluid settles before t = 0.
+        if let Some(c) = self.coupling.as_mut().filter(|_| !self.settling) {
+            pt.time(Phase::Rigid, || {
+                c.step(w, dt);
+                c.update_boundary(w);
+            });
+        }
         if let Some(i) = w.first_non_finite() {
             return Err(SimError::BlowUp {
                 step: self.steps + 1,
@@ -250,8 +293,8 @@ impl Simulation {
             e.1 += 1;
         }
         if !self.settling {
-            let (t, world, probes) = (self.t, &self.world, &mut self.probes);
-            pt.time(Phase::Probes, || probes.sample_due(t, world));
+            let (t, world, probes, coupling) = (self.t, &self.world, &mut self.probes, self.coupling.as_ref());
+            pt.time(Phase::Probes, || probes.sample_due(t, world, coupling));
         }
         Ok(dt)
     }
@@ -342,6 +385,16 @@ pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
         .map(|p| to_vec3([p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]))
         .collect();
     (walls, offset)
+}
+
+/// Whether `p` lies inside a body of the scene at its initial pose, or within `margin`
+/// of its surface.
+fn inside_any_body(scene: &Scene, p: &Vec3, margin: f64) -> bool {
+    scene.bodies.iter().any(|b| {
+        let pose = crate::assets::pose(b.position, b.rpy);
+        let local = pose.inverse_transform_point(&nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64));
+        b.shape.phi(&local.coords) < margin
+    })
 }
 
 fn to_vec3(p: [f64; 3]) -> Vec3 {

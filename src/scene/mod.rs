@@ -6,6 +6,7 @@
 
 pub mod raw;
 
+pub use crate::sampling::level_set::Primitive;
 pub use raw::Axis;
 use raw::{RawProbe, RawScene, RawTimeStepping, SoundSpeed};
 use std::path::Path;
@@ -85,6 +86,7 @@ pub enum ProbeKind {
     WaterHeight { xy: [f64; 2] },
     SurgeFront { axis: Axis, min_neighbours: u32 },
     FluidStats,
+    BodyState { body: String },
 }
 
 impl ProbeKind {
@@ -95,6 +97,7 @@ impl ProbeKind {
             ProbeKind::WaterHeight { .. } => "water_height",
             ProbeKind::SurgeFront { .. } => "surge_front",
             ProbeKind::FluidStats => "fluid_stats",
+            ProbeKind::BodyState { .. } => "body_state",
         }
     }
 }
@@ -122,6 +125,31 @@ pub struct Scene {
     /// A damped run before t = 0, if the scene asks for one.
     pub settle: Option<Settle>,
     pub boundary_sampling: BoundarySampling,
+    pub bodies: Vec<Body>,
+}
+
+/// A validated rigid body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub name: String,
+    pub shape: Primitive,
+    pub mass: f64,
+    pub position: [f64; 3],
+    pub rpy: [f64; 3],
+    pub dynamic: bool,
+    pub linear_velocity: [f64; 3],
+    pub angular_velocity: [f64; 3],
+}
+
+/// Volume of a primitive.
+pub fn primitive_volume(p: &Primitive) -> f64 {
+    use std::f64::consts::PI;
+    match *p {
+        Primitive::Box { size: [a, b, c] } => a * b * c,
+        Primitive::Sphere { radius } => 4.0 / 3.0 * PI * radius.powi(3),
+        Primitive::Cylinder { radius, length } => PI * radius * radius * length,
+        Primitive::Capsule { radius, length } => PI * radius * radius * length + 4.0 / 3.0 * PI * radius.powi(3),
+    }
 }
 
 /// Which relaxation follows Poisson-disk seeding of boundary surfaces.
@@ -172,10 +200,17 @@ impl Scene {
             let inner = e.into_inner();
             let loc =
                 inner.location().map(|l| format!(" (line {}, column {})", l.line(), l.column())).unwrap_or_default();
+            // serde_yaml's message may already start with the path; say it once.
+            let text = inner.to_string();
+            let text = text.strip_prefix(&format!("{path}: ")).unwrap_or(&text).to_string();
+            let text = match text.rfind(" at line ") {
+                Some(k) if inner.location().is_some() => text[..k].to_string(),
+                _ => text,
+            };
             SceneError {
                 file: file.to_string(),
                 field: if path == "." || path.is_empty() { "(file)".into() } else { path },
-                message: format!("{inner}{loc}"),
+                message: format!("{text}{loc}"),
             }
         })?;
         validate(raw, file, default_name)
@@ -401,6 +436,12 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
                 ProbeKind::SurgeFront { axis: *axis, min_neighbours: *min_neighbours }
             }
             RawProbe::FluidStats { .. } => ProbeKind::FluidStats,
+            RawProbe::BodyState { body, .. } => {
+                if !raw.bodies.iter().any(|b| &b.name == body) {
+                    return Err(c.err(format!("{f}.body"), format!("no body named `{body}` in `bodies`")));
+                }
+                ProbeKind::BodyState { body: body.clone() }
+            }
         };
         let name = name.map(str::to_string).unwrap_or_else(|| format!("{}_{i}", kind.kind_name()));
         if probes.iter().any(|q| q.name == name) {
@@ -447,6 +488,54 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         f: c.in_range("boundary_sampling.f", b.f, 0.0, 100.0, "the distance coefficient of Algorithm 2")?,
     };
 
+    let mut bodies: Vec<Body> = Vec::new();
+    for (i, b) in raw.bodies.iter().enumerate() {
+        let f = format!("bodies[{i}]");
+        if bodies.iter().any(|o| o.name == b.name) || b.name.is_empty() {
+            return Err(c.err(format!("{f}.name"), format!("`{}` is empty or used by another body", b.name)));
+        }
+        let shape = match &b.shape {
+            raw::RawShape::Box { size_m } => {
+                for (a, x) in size_m.iter().enumerate() {
+                    c.positive(&format!("{f}.shape.box.size_m[{a}]"), *x)?;
+                }
+                Primitive::Box { size: *size_m }
+            }
+            raw::RawShape::Sphere { radius_m } => {
+                Primitive::Sphere { radius: c.positive(&format!("{f}.shape.sphere.radius_m"), *radius_m)? }
+            }
+            raw::RawShape::Cylinder { radius_m, length_m } => Primitive::Cylinder {
+                radius: c.positive(&format!("{f}.shape.cylinder.radius_m"), *radius_m)?,
+                length: c.positive(&format!("{f}.shape.cylinder.length_m"), *length_m)?,
+            },
+            raw::RawShape::Capsule { radius_m, length_m } => Primitive::Capsule {
+                radius: c.positive(&format!("{f}.shape.capsule.radius_m"), *radius_m)?,
+                length: c.positive(&format!("{f}.shape.capsule.length_m"), *length_m)?,
+            },
+        };
+        let mass = match (b.density_kg_m3, b.mass_kg) {
+            (Some(d), None) => c.positive(&format!("{f}.density_kg_m3"), d)? * primitive_volume(&shape),
+            (None, Some(m)) => c.positive(&format!("{f}.mass_kg"), m)?,
+            _ => return Err(c.err(&f, "give exactly one of density_kg_m3 and mass_kg")),
+        };
+        let position = c.finite3(&format!("{f}.position_m"), b.position_m)?;
+        for a in 0..3 {
+            if position[a] < container.min[a] || position[a] > container.max[a] {
+                return Err(c.err(format!("{f}.position_m[{a}]"), "lies outside the container"));
+            }
+        }
+        bodies.push(Body {
+            name: b.name.clone(),
+            shape,
+            mass,
+            position,
+            rpy: c.finite3(&format!("{f}.rpy_rad"), b.rpy_rad)?,
+            dynamic: b.dynamic,
+            linear_velocity: c.finite3(&format!("{f}.linear_velocity_m_s"), b.linear_velocity_m_s)?,
+            angular_velocity: c.finite3(&format!("{f}.angular_velocity_rad_s"), b.angular_velocity_rad_s)?,
+        });
+    }
+
     Ok(Scene {
         name: raw.name.unwrap_or_else(|| default_name.to_string()),
         gravity,
@@ -469,5 +558,6 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         probes,
         settle,
         boundary_sampling,
+        bodies,
     })
 }

@@ -28,9 +28,45 @@ pub struct RawScene {
     /// Optional damped run before t = 0 that brings fluid meant to start at rest to
     /// rest (its lattice start is not an SPH equilibrium).
     pub settle: Option<RawSettle>,
-    /// How walls (and later bodies) are sampled into boundary particles.
+    /// How walls and bodies are sampled into boundary particles.
     #[serde(default)]
     pub boundary_sampling: RawBoundarySampling,
+    /// Rigid bodies in the scene.
+    #[serde(default)]
+    pub bodies: Vec<RawBody>,
+}
+
+/// A rigid body given inline as a primitive with a density or a mass.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    pub name: String,
+    pub shape: RawShape,
+    pub density_kg_m3: Option<f64>,
+    pub mass_kg: Option<f64>,
+    #[serde(default)]
+    pub position_m: [f64; 3],
+    /// Roll, pitch, yaw about fixed x, y, z (URDF's convention).
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+    /// Dynamic (moved by fluid and gravity) or static.
+    #[serde(default = "yes")]
+    pub dynamic: bool,
+    #[serde(default)]
+    pub linear_velocity_m_s: [f64; 3],
+    #[serde(default)]
+    pub angular_velocity_rad_s: [f64; 3],
+}
+
+/// A primitive shape in the body's frame (URDF conventions: cylinder and capsule along
+/// z), selected by `type`: `{ type: box, size_m: [a, b, c] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawShape {
+    Box { size_m: [f64; 3] },
+    Sphere { radius_m: f64 },
+    Cylinder { radius_m: f64, length_m: f64 },
+    Capsule { radius_m: f64, length_m: f64 },
 }
 
 /// Poisson-disk sampling of walls: Algorithm 1 and 2 of the paper, its defaults.
@@ -260,6 +296,13 @@ pub enum RawProbe {
         #[serde(default = "default_rate")]
         rate_hz: f64,
     },
+    /// A body's pose, velocities and submerged fraction.
+    BodyState {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+        body: String,
+    },
 }
 
 impl RawProbe {
@@ -269,7 +312,8 @@ impl RawProbe {
             RawProbe::Pressure { name, rate_hz, .. }
             | RawProbe::WaterHeight { name, rate_hz, .. }
             | RawProbe::SurgeFront { name, rate_hz, .. }
-            | RawProbe::FluidStats { name, rate_hz } => (name.as_deref(), *rate_hz),
+            | RawProbe::FluidStats { name, rate_hz }
+            | RawProbe::BodyState { name, rate_hz, .. } => (name.as_deref(), *rate_hz),
         }
     }
 }
