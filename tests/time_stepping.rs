@@ -52,7 +52,7 @@ fn blow_up_is_detected_with_the_step_and_the_cause() {
     scene.time_stepping = TimeStepping::Constant { dt: 2.5e-3 };
     let mut sim = Simulation::new(&scene).expect("sim");
     let err = sim.run_until(scene.duration, |_| {}).expect_err("an unstable step blows up");
-    let SimError::BlowUp { step, t, ref cause } = err;
+    let SimError::BlowUp { step, t, ref cause } = err else { panic!("a blow-up, not {err}") };
     assert!((1..50).contains(&step), "caught within a few steps, at step {step}");
     assert!((t - step as f64 * 2.5e-3).abs() < 1e-9, "t names the step's end");
     let msg = err.to_string();

@@ -28,7 +28,7 @@ pub fn probe<'a>(series: &'a [ProbeSeries], name: &str) -> &'a ProbeSeries {
 pub fn scalars(s: &ProbeSeries) -> &[f64] {
     match &s.value {
         ProbeValues::Scalar(v) => v,
-        ProbeValues::Stats(_) => panic!("{} is not a scalar probe", s.name),
+        _ => panic!("{} is not a scalar probe", s.name),
     }
 }
 
