@@ -1,0 +1,131 @@
+//! Two-way coupling with rigid bodies: Archimedes, neutral buoyancy, momentum
+//! conservation over an impact, and the sense of spin of an off-centre hit.
+
+mod common;
+use common::repo_path;
+use fluidrig::probes::ProbeValues;
+use fluidrig::scene::Scene;
+use fluidrig::sim::Simulation;
+
+fn body_series(sim: &Simulation, name: &str) -> Vec<(f64, fluidrig::coupling::BodyState)> {
+    let series = sim.probes.series();
+    let s = series.iter().find(|s| s.name == name).expect("probe");
+    let ProbeValues::Bodies(v) = &s.value else { panic!("body probe") };
+    s.t.iter().copied().zip(v.iter().cloned()).collect()
+}
+
+fn run(scene: &Scene) -> Simulation {
+    let mut sim = Simulation::new(scene).expect("builds");
+    sim.run_until(scene.duration, |_| {}).expect("runs");
+    assert_eq!(sim.world.escaped, 0, "no particle escaped");
+    sim
+}
+
+#[test]
+fn box_of_density_500_floats_half_submerged_and_its_heave_settles() {
+    let mut scene = Scene::load(&repo_path("config/scenes/floating_box.yaml")).expect("scene");
+    scene.duration = 1.2;
+    let sim = run(&scene);
+    let s = body_series(&sim, "box");
+    // "After settling": the last 0.3 s. Archimedes: half the height under water.
+    let late: Vec<_> = s.iter().filter(|(t, _)| *t >= 0.9).collect();
+    assert!(late.len() >= 20);
+    for (t, b) in &late {
+        let f = b.submerged_fraction.expect("a box has a submerged fraction");
+        // 0.03: the issue's bound (the free surface is resolved to about a particle, 6 mm,
+        // against a 6 cm box: 0.1 in fraction would be one particle, and the level is
+        // averaged over four gauges).
+        assert!((f - 0.5).abs() <= 0.03, "t = {t:.2}: submerged fraction {f:.3}");
+    }
+    // The heave settles: the vertical speed's envelope shrinks from the first
+    // oscillation to the last stretch.
+    let peak = |from: f64, to: f64| {
+        s.iter().filter(|(t, _)| *t >= from && *t < to).map(|(_, b)| b.linear_velocity_m_s[2].abs()).fold(0.0, f64::max)
+    };
+    let (early, last) = (peak(0.1, 0.4), peak(0.9, 1.2));
+    assert!(last < 0.25 * early, "heave peak speed {early:.3} m/s early, {last:.3} m/s late");
+    eprintln!(
+        "floating box: submerged {:.3}, heave {early:.3} -> {last:.3} m/s",
+        late[late.len() - 1].1.submerged_fraction.unwrap_or(0.0)
+    );
+}
+
+#[test]
+fn box_of_density_1000_hovers_where_released() {
+    let mut scene = Scene::load(&repo_path("config/scenes/floating_box.yaml")).expect("scene");
+    scene.duration = 0.8;
+    let b = &mut scene.bodies[0];
+    let volume = 0.06f64.powi(3);
+    b.mass = 1000.0 * volume;
+    b.position[2] = 0.04; // fully under the 7.8 cm of water
+    let sim = run(&scene);
+    let s = body_series(&sim, "box");
+    for (t, st) in &s {
+        let dz = st.position_m[2] - 0.04;
+        // 0.1 of its height (6 mm): the issue's bound.
+        assert!(dz.abs() <= 0.1 * 0.06, "t = {t:.2}: moved {dz:+.4} m");
+    }
+    eprintln!("neutral box: final dz {:+.5} m", s[s.len() - 1].1.position_m[2] - 0.04);
+}
+
+const BLOB: &str = r#"
+name: blob_hits_box
+gravity_m_s2: [0.0, 0.0, 0.0]
+container: { size_m: [0.6, 0.4, 0.4], origin_m: [-0.3, -0.2, -0.2] }
+fluid_blocks:
+  - { min_m: [-0.12, -0.02, -0.02], max_m: [-0.08, 0.02, 0.02], velocity_m_s: [1.0, 0.0, 0.0] }
+solver: { particle_radius_m: 0.002, viscosity_alpha: 0.05, speed_of_sound_m_s: 15.0 }
+time_stepping: { mode: global_cfl, dt_min_s: 1.0e-7, dt_max_s: 1.0e-3 }
+duration_s: 0.12
+bodies:
+  - { name: box, shape: { type: box, size_m: [0.04, 0.04, 0.04] }, density_kg_m3: 1000.0, position_m: [0.0, 0.0, ZOFF] }
+probes:
+  - { name: box, kind: body_state, body: box, rate_hz: 200 }
+"#;
+
+fn momentum(sim: &Simulation) -> [f64; 3] {
+    let m = sim.world.params.mass as f64;
+    let mut p = [0.0; 3];
+    for v in &sim.world.fluid.v {
+        for a in 0..3 {
+            p[a] += m * v[a] as f64;
+        }
+    }
+    let c = sim.coupling.as_ref().expect("coupled");
+    let rb = c.rigid.body(0);
+    let (mb, vb) = (rb.mass() as f64, rb.linvel());
+    [p[0] + mb * vb.x as f64, p[1] + mb * vb.y as f64, p[2] + mb * vb.z as f64]
+}
+
+#[test]
+fn a_blob_hitting_a_free_body_conserves_momentum_and_an_off_centre_hit_spins_it_the_right_way() {
+    // Far walls (the blob never reaches them in 0.12 s) and no gravity: only fluid and body.
+    for (zoff, expect_spin) in [("0.0", false), ("0.012", true)] {
+        let scene = Scene::from_yaml(&BLOB.replace("ZOFF", zoff), "blob.yaml", "blob").expect("scene");
+        let mut sim = Simulation::new(&scene).expect("builds");
+        let p0 = momentum(&sim);
+        let norm0 = (p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2]).sqrt();
+        assert!(norm0 > 0.0);
+        let mut worst = 0.0f64;
+        while sim.t < scene.duration - 1e-9 {
+            sim.step(scene.duration - sim.t).expect("step");
+            let p = momentum(&sim);
+            let err = ((p[0] - p0[0]).powi(2) + (p[1] - p0[1]).powi(2) + (p[2] - p0[2]).powi(2)).sqrt() / norm0;
+            worst = worst.max(err);
+        }
+        assert_eq!(sim.world.escaped, 0);
+        let c = sim.coupling.as_ref().expect("coupled");
+        let vb = c.rigid.body(0).linvel();
+        assert!(vb.x > 0.05, "the blob pushed the body along +x ({} m/s)", vb.x);
+        // 1e-4: the issue's bound; pair forces are exactly antisymmetric in f32 and
+        // the body gets exactly the negated boundary terms, so only rounding remains.
+        assert!(worst <= 1e-4, "z offset {zoff}: momentum drift {worst:.2e} of the total");
+        let w = c.rigid.body(0).angvel();
+        if expect_spin {
+            // The body sits 12 mm above the blob's axis, so the blob hits below its
+            // centre while pushing +x: torque (0, 0, -z) x (F, 0, 0) = (0, -zF, 0), about -y.
+            assert!(w.y < -0.1, "a hit below the centre spins about -y, got {w:?}");
+        }
+        eprintln!("blob, z offset {zoff}: momentum drift {worst:.2e}, body v {:.3} m/s, spin y {:.3} rad/s", vb.x, w.y);
+    }
+}
