@@ -126,7 +126,7 @@ fn submerged_fraction(
     (lo, hi): ([f64; 3], [f64; 3]),
 ) -> Option<f64> {
     let (z0, z1) = c.vertical_extent(i)?;
-    let reach = match c.bodies[i].shape {
+    let reach = match c.bodies[i].primitive? {
         Primitive::Box { size } => 0.5 * (size[0] * size[0] + size[1] * size[1]).sqrt(),
         Primitive::Sphere { radius } => radius,
         _ => return None,
@@ -140,7 +140,7 @@ fn submerged_fraction(
         .collect();
     let level = levels.iter().sum::<f64>() / levels.len() as f64;
     let h = (level - z0).clamp(0.0, z1 - z0);
-    Some(match c.bodies[i].shape {
+    Some(match c.bodies[i].primitive? {
         Primitive::Sphere { radius } => {
             std::f64::consts::PI * h * h * (3.0 * radius - h)
                 / 3.0

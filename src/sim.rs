@@ -9,7 +9,7 @@ use crate::sampling::cache::cached;
 use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive, P3};
 use crate::sampling::poisson_disk::SeedParams;
 use crate::sampling::{sample_part, Relaxation, SamplingParams};
-use crate::scene::{RelaxationKind, Scene, TimeStepping};
+use crate::scene::{ProbeKind, RelaxationKind, Scene, TimeStepping};
 use crate::sph::boundary_akinci2012::{akinci_psi, wall_offset, BoundarySource, STATIC};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::{FluidWorld, Real, Vec3, WcsphParams};
@@ -173,13 +173,28 @@ impl Simulation {
             let c = Coupling::new(scene, &mut boundary, &kernel, params.rho0, offset, &sampling_params(scene))
                 .map_err(SimError::Setup)?;
             // Fluid where a body is (or within half a spacing of its surface) makes way.
-            let keep: Vec<bool> = x.iter().map(|p| !inside_any_body(scene, p, 0.5 * spacing)).collect();
+            let keep: Vec<bool> = x
+                .iter()
+                .map(|p| !c.occupied(&nalgebra::Vector3::new(p.x as f64, p.y as f64, p.z as f64), 0.5 * spacing))
+                .collect();
             let mut k = keep.iter();
             x.retain(|_| *k.next().unwrap_or(&true));
             let mut k = keep.iter();
             v.retain(|_| *k.next().unwrap_or(&true));
             Some(c)
         };
+        for p in &scene.probes {
+            if let ProbeKind::BodyState { body } = &p.kind {
+                let names: Vec<&str> = coupling.iter().flat_map(|c| c.bodies.iter().map(|b| b.name.as_str())).collect();
+                if !names.contains(&body.as_str()) {
+                    return Err(SimError::Setup(format!(
+                        "probe `{}`: no rigid body `{body}`; the scene has {}",
+                        p.name,
+                        names.join(", ")
+                    )));
+                }
+            }
+        }
         let mut world = FluidWorld::new(params, x, v, boundary, domain_min, domain_max);
         if let Some(c) = &coupling {
             c.update_boundary(&mut world);
@@ -385,16 +400,6 @@ pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
         .map(|p| to_vec3([p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]))
         .collect();
     (walls, offset)
-}
-
-/// Whether `p` lies inside a body of the scene at its initial pose, or within `margin`
-/// of its surface.
-fn inside_any_body(scene: &Scene, p: &Vec3, margin: f64) -> bool {
-    scene.bodies.iter().any(|b| {
-        let pose = crate::assets::pose(b.position, b.rpy);
-        let local = pose.inverse_transform_point(&nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64));
-        b.shape.phi(&local.coords) < margin
-    })
 }
 
 fn to_vec3(p: [f64; 3]) -> Vec3 {

@@ -56,7 +56,8 @@ fn box_of_density_1000_hovers_where_released() {
     scene.duration = 0.8;
     let b = &mut scene.bodies[0];
     let volume = 0.06f64.powi(3);
-    b.mass = 1000.0 * volume;
+    let fluidrig::scene::BodySource::Primitive { mass, .. } = &mut b.source else { panic!("a primitive box") };
+    *mass = 1000.0 * volume;
     b.position[2] = 0.04; // fully under the 7.8 cm of water
     let sim = run(&scene);
     let s = body_series(&sim, "box");
@@ -128,4 +129,30 @@ fn a_blob_hitting_a_free_body_conserves_momentum_and_an_off_centre_hit_spins_it_
         }
         eprintln!("blob, z offset {zoff}: momentum drift {worst:.2e}, body v {:.3} m/s, spin y {:.3} rad/s", vb.x, w.y);
     }
+}
+
+#[test]
+fn the_flap_gate_hinge_holds_its_limits_while_water_pushes_it() {
+    let scene = Scene::load(&repo_path("config/scenes/flap_gate.yaml")).expect("scene");
+    let sim = run(&scene);
+    let s = body_series(&sim, "gate/flap");
+    let angle = |b: &fluidrig::coupling::BodyState| {
+        let q = b.orientation_xyzw;
+        // The flap turns about y only: the quaternion is (0, sin(a/2), 0, cos(a/2)).
+        assert!(q[0].abs() < 1e-3 && q[2].abs() < 1e-3, "a turn about y only: {q:?}");
+        2.0 * q[1].atan2(q[3])
+    };
+    let mut lowest = 0.0f64;
+    for (t, b) in &s {
+        let a = angle(b);
+        lowest = lowest.min(a);
+        // Limits -0.5 .. 0.05 rad (urdf/flap_gate.urdf); 0.01 rad for the joint solver's
+        // give.
+        assert!((-0.51..=0.06).contains(&a), "t = {t:.3}: hinge angle {a:.4} rad past its limits");
+        // The hinge holds the flap: its frame's origin is the hinge, 0.1 m above the floor.
+        let p = b.position_m;
+        let off = ((p[0] - 0.25).powi(2) + (p[1] - 0.05).powi(2) + (p[2] - 0.1).powi(2)).sqrt();
+        assert!(off < 1e-3, "t = {t:.3}: the flap left its hinge by {off:.5} m");
+    }
+    assert!(lowest < -0.45, "the water swung the flap onto its stop ({lowest:.3} rad)");
 }

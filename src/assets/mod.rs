@@ -173,3 +173,213 @@ pub fn link_poses(robot: &urdf_rs::Robot) -> Result<std::collections::HashMap<St
     }
     Ok(poses)
 }
+
+/// A group of links joined by fixed joints: one rigid body.
+#[derive(Debug, Clone)]
+pub struct LinkGroup {
+    /// The group's top link, whose frame is the group's frame.
+    pub name: String,
+    pub links: Vec<String>,
+    /// Total mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the group's frame.
+    pub com: nalgebra::Vector3<f64>,
+    /// Inertia tensor about the centre of mass, in the group's frame.
+    pub inertia: nalgebra::Matrix3<f64>,
+    /// Collision shapes placed in the group's frame.
+    pub shapes: Vec<(Isometry3<f64>, ShapeSource)>,
+    /// The group's frame in the robot's root frame with every joint at zero.
+    pub pose: Isometry3<f64>,
+}
+
+/// A moving joint between two groups.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JointKind {
+    /// Limits in radians, if any (continuous joints have none).
+    Revolute { limits: Option<[f64; 2]> },
+    /// Limits in metres.
+    Prismatic { limits: [f64; 2] },
+}
+
+/// A moving joint, with its frame in both groups' frames (the axis is the frame's x).
+#[derive(Debug, Clone)]
+pub struct JointModel {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: usize,
+    pub child: usize,
+    /// Joint position and unit axis in the parent group's frame.
+    pub anchor_in_parent: nalgebra::Vector3<f64>,
+    pub axis_in_parent: nalgebra::Vector3<f64>,
+    /// The same in the child group's frame.
+    pub anchor_in_child: nalgebra::Vector3<f64>,
+    pub axis_in_child: nalgebra::Vector3<f64>,
+}
+
+/// A URDF as rigid bodies and joints: links merged across fixed joints.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    pub name: String,
+    pub groups: Vec<LinkGroup>,
+    pub joints: Vec<JointModel>,
+    /// Index of the group holding the root link.
+    pub root: usize,
+}
+
+fn finite_pose(file: &str, what: &str, xyz: [f64; 3], rpy: [f64; 3]) -> Result<Isometry3<f64>, AssetError> {
+    if xyz.iter().chain(rpy.iter()).all(|x| x.is_finite()) {
+        Ok(pose(xyz, rpy))
+    } else {
+        Err(AssetError::Urdf {
+            file: file.to_string(),
+            why: format!("{what}: origin must be finite, got xyz {xyz:?} rpy {rpy:?}"),
+        })
+    }
+}
+
+/// Reads a URDF into rigid groups and joints. Fixed joints merge links into one group
+/// (masses summed, centres of mass mass-weighted, inertias moved by the parallel-axis
+/// theorem); revolute, continuous and prismatic joints join groups. Floating, planar
+/// and spherical joints are refused with the joint named.
+pub fn load_robot(path: &Path, package_paths: &[PathBuf]) -> Result<RobotModel, AssetError> {
+    use nalgebra::{Matrix3, Vector3};
+    let file = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
+    let robot =
+        urdf_rs::read_from_string(&text).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
+    if robot.links.is_empty() {
+        return Err(AssetError::Urdf { file, why: "the robot has no links".into() });
+    }
+    for j in &robot.joints {
+        finite_pose(&file, &format!("joint `{}`", j.name), j.origin.xyz.0, j.origin.rpy.0)?;
+    }
+    let shapes = collision_shapes(path, package_paths)?;
+    let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let idx = |n: &str| names.iter().position(|&m| m == n);
+    // Union-find over fixed joints; the group's top link is the one nearest the root.
+    let mut parent_of: Vec<Option<(usize, &urdf_rs::Joint)>> = vec![None; names.len()];
+    for j in &robot.joints {
+        let (Some(p), Some(c)) = (idx(&j.parent.link), idx(&j.child.link)) else {
+            return Err(AssetError::Urdf {
+                file,
+                why: format!("joint `{}` names a link the URDF does not define", j.name),
+            });
+        };
+        parent_of[c] = Some((p, j));
+    }
+    let top = |mut l: usize| {
+        while let Some((p, j)) = parent_of[l] {
+            if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                break;
+            }
+            l = p;
+        }
+        l
+    };
+    let root = (0..names.len()).find(|&l| parent_of[l].is_none()).unwrap_or(0);
+    let poses = link_poses(&robot).map_err(|why| AssetError::Urdf { file: file.clone(), why })?;
+    let mut tops: Vec<usize> = Vec::new();
+    let mut group_of = vec![0usize; names.len()];
+    for l in 0..names.len() {
+        let t = top(l);
+        let g = match tops.iter().position(|&x| x == t) {
+            Some(g) => g,
+            None => {
+                tops.push(t);
+                tops.len() - 1
+            }
+        };
+        group_of[l] = g;
+    }
+    let mut groups = Vec::new();
+    for (g, &t) in tops.iter().enumerate() {
+        let gpose = poses[names[t]];
+        let members: Vec<usize> = (0..names.len()).filter(|&l| group_of[l] == g).collect();
+        let (mut mass, mut first) = (0.0, Vector3::zeros());
+        let mut parts = Vec::new();
+        for &l in &members {
+            let link = &robot.links[l];
+            let m = link.inertial.mass.value;
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(AssetError::Link {
+                    file,
+                    link: link.name.clone(),
+                    why: format!("mass must be zero or positive, got {m}"),
+                });
+            }
+            let o = &link.inertial.origin;
+            let in_link = finite_pose(&file, &format!("link `{}` inertial", link.name), o.xyz.0, o.rpy.0)?;
+            let in_group = gpose.inverse() * poses[names[l]] * in_link;
+            let i = &link.inertial.inertia;
+            let tensor = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+            if !tensor.iter().all(|x| x.is_finite()) {
+                return Err(AssetError::Link { file, link: link.name.clone(), why: "inertia must be finite".into() });
+            }
+            let rot = in_group.rotation.to_rotation_matrix().into_inner();
+            parts.push((m, in_group.translation.vector, rot * tensor * rot.transpose()));
+            mass += m;
+            first += in_group.translation.vector * m;
+        }
+        let com = if mass > 0.0 { first / mass } else { Vector3::zeros() };
+        let mut inertia = Matrix3::zeros();
+        for (m, c, i) in parts {
+            let d = c - com;
+            inertia += i + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m;
+        }
+        let gshapes = shapes
+            .iter()
+            .filter(|s| members.iter().any(|&l| names[l] == s.link))
+            .map(|s| (gpose.inverse() * s.link_pose * s.origin, s.shape.clone()))
+            .collect();
+        groups.push(LinkGroup {
+            name: names[t].to_string(),
+            links: members.iter().map(|&l| names[l].to_string()).collect(),
+            mass,
+            com,
+            inertia,
+            shapes: gshapes,
+            pose: gpose,
+        });
+    }
+    let mut joints = Vec::new();
+    for (c, entry) in parent_of.iter().enumerate() {
+        let Some((p, j)) = entry else { continue };
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Fixed => continue,
+            urdf_rs::JointType::Revolute => JointKind::Revolute { limits: Some([j.limit.lower, j.limit.upper]) },
+            urdf_rs::JointType::Continuous => JointKind::Revolute { limits: None },
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic { limits: [j.limit.lower, j.limit.upper] },
+            _ => {
+                return Err(AssetError::Urdf {
+                    file,
+                    why: format!("joint `{}`: {:?} joints are not supported", j.name, j.joint_type),
+                })
+            }
+        };
+        let axis = Vector3::from(j.axis.xyz.0);
+        if !(axis.norm() > 0.0 && axis.iter().all(|x| x.is_finite())) {
+            return Err(AssetError::Urdf {
+                file,
+                why: format!("joint `{}`: axis must be a finite non-zero vector", j.name),
+            });
+        }
+        let axis = axis.normalize();
+        let (pg, cg) = (group_of[*p], group_of[c]);
+        // The joint frame is the child link's frame at zero; place it in both groups.
+        let joint_in_root = poses[names[c]];
+        let in_parent = groups[pg].pose.inverse() * joint_in_root;
+        let in_child = groups[cg].pose.inverse() * joint_in_root;
+        joints.push(JointModel {
+            name: j.name.clone(),
+            kind,
+            parent: pg,
+            child: cg,
+            anchor_in_parent: in_parent.translation.vector,
+            axis_in_parent: in_parent.rotation * axis,
+            anchor_in_child: in_child.translation.vector,
+            axis_in_child: in_child.rotation * axis,
+        });
+    }
+    Ok(RobotModel { name: robot.name.clone(), root: group_of[root], groups, joints })
+}

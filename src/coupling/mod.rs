@@ -7,15 +7,17 @@
 //! the body's pose with its velocity at each point; the fluid's reactions on them, summed
 //! per body in the SPH force pass, go to rapier as one force and one torque.
 
-use crate::rigid::{BodyInit, RigidWorld};
-use crate::sampling::level_set::{Offset, Primitive};
+use crate::assets::{load_robot, JointKind, ShapeSource};
+use crate::rigid::{BodyInit, ColliderShape, MassSpec, RigidWorld};
+use crate::sampling::level_set::{LevelSet, Offset, Primitive};
+use crate::sampling::mesh::{load_mesh, MeshLevelSet};
 use crate::sampling::SamplingParams;
-use crate::scene::Scene;
+use crate::scene::{BodySource, Scene};
 use crate::sim::sample_cached;
 use crate::sph::boundary_akinci2012::{akinci_psi, BoundarySource};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::{FluidWorld, Real, Vec3};
-use nalgebra::UnitQuaternion;
+use nalgebra::Isometry3;
 use rapier3d::prelude::{Pose, Rotation, Vector as GVec};
 use std::ops::Range;
 
@@ -40,10 +42,14 @@ pub struct BodyState {
     pub submerged_fraction: Option<f64>,
 }
 
-/// One coupled body.
+/// One coupled rigid body: a primitive body, or one link group of a URDF body.
 pub struct CoupledBody {
+    /// The scene's name for a primitive or a URDF's root group; `BODY/LINK` for the
+    /// other groups of a URDF.
     pub name: String,
-    pub shape: Primitive,
+    /// The body's single primitive at its origin, when it is one (for the submerged
+    /// fraction).
+    pub primitive: Option<Primitive>,
     pub dynamic: bool,
     /// Its particles in the fluid's boundary source.
     pub range: Range<usize>,
@@ -55,11 +61,35 @@ pub struct CoupledBody {
 pub struct Coupling {
     pub rigid: RigidWorld,
     pub bodies: Vec<CoupledBody>,
+    /// Every collision shape at its initial world pose, to clear the fluid out of it.
+    initial_shapes: Vec<(Isometry3<f64>, Box<dyn LevelSet>)>,
+}
+
+struct Group {
+    name: String,
+    shapes: Vec<(Isometry3<f64>, ShapeSource)>,
+    mass: MassSpec,
+    pose: Isometry3<f64>,
+    dynamic: bool,
+    primitive: Option<Primitive>,
+}
+
+fn to_pose(iso: &Isometry3<f64>) -> Pose {
+    let t = iso.translation.vector;
+    let q = iso.rotation;
+    Pose::from_parts(to_glam([t.x, t.y, t.z]), Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32))
+}
+
+/// FNV-1a of a file's bytes: meshes are cached by content, not by name.
+fn file_hash(path: &std::path::Path) -> u64 {
+    let bytes = std::fs::read(path).unwrap_or_default();
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 impl Coupling {
-    /// Builds the scene's bodies in rapier (with the tank as fixed colliders) and
-    /// appends their boundary particles, placed at their initial poses, to `src`.
+    /// Builds the scene's bodies in rapier (with the tank as fixed colliders), URDF link
+    /// groups and joints included, and appends their boundary particles, placed at
+    /// their initial poses, to `src`.
     pub fn new(
         scene: &Scene,
         src: &mut BoundarySource,
@@ -72,34 +102,138 @@ impl Coupling {
         let c = &scene.container;
         rigid.add_tank(c.min, c.max, c.open_top);
         let mut bodies = Vec::new();
-        for (i, b) in scene.bodies.iter().enumerate() {
-            let q = UnitQuaternion::from_euler_angles(b.rpy[0], b.rpy[1], b.rpy[2]);
-            let rot = Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32);
-            let pose = Pose::from_parts(to_glam(b.position), rot);
-            rigid.add_body(&BodyInit {
-                shape: b.shape,
-                mass: b.mass as f32,
-                pose,
-                dynamic: b.dynamic,
-                linvel: to_glam(b.linear_velocity),
-                angvel: to_glam(b.angular_velocity),
-            });
-            let inner = Offset { base: &b.shape, iso: -offset };
-            let pts = sample_cached(&format!("{:?} inward {offset:e}", b.shape), &inner, params);
-            if pts.is_empty() {
-                return Err(format!(
-                    "body `{}` is too thin for its boundary particles: they sit {offset:.4} m inside its surface",
-                    b.name
-                ));
+        let mut initial_shapes: Vec<(Isometry3<f64>, Box<dyn LevelSet>)> = Vec::new();
+        for b in &scene.bodies {
+            let body_pose = crate::assets::pose(b.position, b.rpy);
+            let first = bodies.len();
+            let (groups, joints) = match &b.source {
+                BodySource::Primitive { shape, mass } => (
+                    vec![Group {
+                        name: b.name.clone(),
+                        shapes: vec![(Isometry3::identity(), ShapeSource::Primitive(*shape))],
+                        mass: MassSpec::Density((*mass / crate::scene::primitive_volume(shape)) as f32),
+                        pose: body_pose,
+                        dynamic: b.dynamic,
+                        primitive: Some(*shape),
+                    }],
+                    Vec::new(),
+                ),
+                BodySource::Urdf { path, fixed_root } => {
+                    let model = load_robot(path, &scene.package_paths).map_err(|e| e.to_string())?;
+                    let mut groups = Vec::new();
+                    for (g, lg) in model.groups.iter().enumerate() {
+                        let dynamic = b.dynamic && !(g == model.root && *fixed_root);
+                        if dynamic && !(lg.mass > 0.0) {
+                            return Err(format!(
+                                "{}: link `{}` of body `{}` moves but has no mass (give its <inertial> a positive mass)",
+                                path.display(),
+                                lg.name,
+                                b.name
+                            ));
+                        }
+                        let i = lg.inertia;
+                        groups.push(Group {
+                            name: if g == model.root { b.name.clone() } else { format!("{}/{}", b.name, lg.name) },
+                            shapes: lg.shapes.clone(),
+                            mass: MassSpec::Explicit {
+                                mass: lg.mass as f32,
+                                com: to_glam([lg.com.x, lg.com.y, lg.com.z]),
+                                inertia: rapier3d::prelude::Matrix::from_cols_array(&[
+                                    i[(0, 0)] as f32,
+                                    i[(1, 0)] as f32,
+                                    i[(2, 0)] as f32,
+                                    i[(0, 1)] as f32,
+                                    i[(1, 1)] as f32,
+                                    i[(2, 1)] as f32,
+                                    i[(0, 2)] as f32,
+                                    i[(1, 2)] as f32,
+                                    i[(2, 2)] as f32,
+                                ]),
+                            },
+                            pose: body_pose * lg.pose,
+                            dynamic,
+                            primitive: None,
+                        });
+                    }
+                    (groups, model.joints)
+                }
+            };
+            for g in groups {
+                let mut colliders = Vec::new();
+                let mut local: Vec<GVec> = Vec::new();
+                for (shape_pose, shape) in &g.shapes {
+                    let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
+                        ShapeSource::Primitive(p) => (Box::new(*p), format!("{p:?}"), ColliderShape::Primitive(*p)),
+                        ShapeSource::Mesh { path, scale } => {
+                            let (mesh, closed) = load_mesh(path, *scale).map_err(|e| e.to_string())?;
+                            let verts: Vec<GVec> = mesh.vertices.iter().map(|v| to_glam([v.x, v.y, v.z])).collect();
+                            let col = if g.dynamic {
+                                ColliderShape::ConvexHull(verts)
+                            } else {
+                                ColliderShape::TriMesh(verts, mesh.triangles.clone())
+                            };
+                            let key = format!("mesh {:016x} scale {scale:?} closed {closed}", file_hash(path));
+                            (Box::new(MeshLevelSet::new(mesh, closed, 4.0 * params.seed.radius + offset)), key, col)
+                        }
+                    };
+                    let inner = Offset { base: ls.as_ref(), iso: -offset };
+                    let pts = sample_cached(&format!("{key} inward {offset:e}"), &inner, params);
+                    local.extend(pts.iter().map(|p| {
+                        let q = shape_pose.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
+                        to_glam([q.x, q.y, q.z])
+                    }));
+                    colliders.push((to_pose(shape_pose), collider));
+                    initial_shapes.push((g.pose * shape_pose, ls));
+                }
+                if local.is_empty() {
+                    return Err(format!(
+                        "body `{}` is too thin for its boundary particles: they sit {offset:.4} m inside its surface",
+                        g.name
+                    ));
+                }
+                let pose = to_pose(&g.pose);
+                let index = rigid.add_body(&BodyInit {
+                    colliders,
+                    mass: g.mass,
+                    pose,
+                    dynamic: g.dynamic,
+                    linvel: to_glam(b.linear_velocity),
+                    angvel: to_glam(b.angular_velocity),
+                })?;
+                let body_pts: Vec<Vec3> = local.iter().map(|p| to_sph(*p)).collect();
+                let psi = akinci_psi(&body_pts, kernel, rho0);
+                let world_pts: Vec<Vec3> = local.iter().map(|p| to_sph(pose.transform_point(*p))).collect();
+                let range = src.push(&world_pts, &psi, index as u32);
+                bodies.push(CoupledBody { name: g.name, primitive: g.primitive, dynamic: g.dynamic, range, local });
             }
-            let local: Vec<GVec> = pts.iter().map(|p| to_glam(*p)).collect();
-            let body_pts: Vec<Vec3> = local.iter().map(|p| to_sph(*p)).collect();
-            let psi = akinci_psi(&body_pts, kernel, rho0);
-            let world_pts: Vec<Vec3> = local.iter().map(|p| to_sph(pose.transform_point(*p))).collect();
-            let range = src.push(&world_pts, &psi, i as u32);
-            bodies.push(CoupledBody { name: b.name.clone(), shape: b.shape, dynamic: b.dynamic, range, local });
+            for j in joints {
+                let frame = |anchor: &nalgebra::Vector3<f64>, axis: &nalgebra::Vector3<f64>| {
+                    let ax = to_glam([axis.x, axis.y, axis.z]).normalize();
+                    Pose::from_parts(to_glam([anchor.x, anchor.y, anchor.z]), Rotation::from_rotation_arc(GVec::X, ax))
+                };
+                let (revolute, limits) = match j.kind {
+                    JointKind::Revolute { limits } => (true, limits),
+                    JointKind::Prismatic { limits } => (false, Some(limits)),
+                };
+                rigid.add_joint(
+                    first + j.parent,
+                    first + j.child,
+                    revolute,
+                    frame(&j.anchor_in_parent, &j.axis_in_parent),
+                    frame(&j.anchor_in_child, &j.axis_in_child),
+                    limits.map(|l| [l[0] as f32, l[1] as f32]),
+                );
+            }
         }
-        Ok(Coupling { rigid, bodies })
+        Ok(Coupling { rigid, bodies, initial_shapes })
+    }
+
+    /// Whether `p` lies inside a body at its initial pose, or within `margin` of it.
+    pub fn occupied(&self, p: &nalgebra::Vector3<f64>, margin: f64) -> bool {
+        self.initial_shapes.iter().any(|(pose, ls)| {
+            let q = pose.inverse_transform_point(&nalgebra::Point3::from(*p));
+            ls.phi(&q.coords) < margin
+        })
     }
 
     /// Moves the bodies' boundary particles to their poses, with each body's velocity at
@@ -157,7 +291,7 @@ impl Coupling {
     pub fn vertical_extent(&self, i: usize) -> Option<(f64, f64)> {
         let rb = self.rigid.body(i);
         let p = rb.position();
-        match self.bodies[i].shape {
+        match self.bodies[i].primitive? {
             Primitive::Sphere { radius } => Some((p.translation.z as f64 - radius, p.translation.z as f64 + radius)),
             Primitive::Box { size } => {
                 let mut lo = f64::INFINITY;

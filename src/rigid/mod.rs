@@ -1,35 +1,68 @@
-//! The rigid-body world: rapier3d bodies, colliders and the tank, in rapier's own
-//! (glam) math types. Conversions to and from the SPH side live in `coupling`.
+//! The rigid-body world: rapier3d bodies, colliders, joints and the tank, in rapier's
+//! own (glam) math types. Conversions to and from the SPH side live in `coupling`.
 
 use crate::sampling::level_set::Primitive;
 use rapier3d::prelude::*;
 
-/// A rapier world with the scene's bodies, in scene order.
+/// A rapier world with the scene's rigid bodies (URDF link groups count one each).
 pub struct RigidWorld {
     pub world: PhysicsWorld,
     pub handles: Vec<RigidBodyHandle>,
 }
 
-/// Initial state of one body.
+/// The geometry of one collider.
+#[derive(Debug, Clone)]
+pub enum ColliderShape {
+    Primitive(Primitive),
+    /// A mesh on a dynamic body, by its convex hull (rapier's mesh-mesh contacts need
+    /// volume).
+    ConvexHull(Vec<Vector>),
+    /// A mesh on a fixed body.
+    TriMesh(Vec<Vector>, Vec<[u32; 3]>),
+}
+
+/// How a body's mass is set.
+#[derive(Debug, Clone, Copy)]
+pub enum MassSpec {
+    /// Uniform density over its colliders.
+    Density(f32),
+    /// URDF inertials: mass, centre of mass and inertia tensor in the body's frame.
+    Explicit { mass: f32, com: Vector, inertia: Matrix },
+}
+
+/// Initial state of one rigid body.
 pub struct BodyInit {
-    pub shape: Primitive,
-    pub mass: f32,
+    pub colliders: Vec<(Pose, ColliderShape)>,
+    pub mass: MassSpec,
     pub pose: Pose,
     pub dynamic: bool,
     pub linvel: Vector,
     pub angvel: Vector,
 }
 
-fn collider(shape: &Primitive) -> ColliderBuilder {
-    match *shape {
-        Primitive::Box { size } => {
-            ColliderBuilder::cuboid(size[0] as f32 / 2.0, size[1] as f32 / 2.0, size[2] as f32 / 2.0)
+fn collider(shape: &ColliderShape) -> Option<ColliderBuilder> {
+    Some(match shape {
+        ColliderShape::Primitive(p) => match *p {
+            Primitive::Box { size } => {
+                ColliderBuilder::cuboid(size[0] as f32 / 2.0, size[1] as f32 / 2.0, size[2] as f32 / 2.0)
+            }
+            Primitive::Sphere { radius } => ColliderBuilder::ball(radius as f32),
+            // rapier's cylinder stands along y; URDF's along z: turned below.
+            Primitive::Cylinder { radius, length } => ColliderBuilder::cylinder(length as f32 / 2.0, radius as f32),
+            Primitive::Capsule { radius, length } => ColliderBuilder::capsule_z(length as f32 / 2.0, radius as f32),
+        },
+        ColliderShape::ConvexHull(pts) => ColliderBuilder::convex_hull(pts)?,
+        ColliderShape::TriMesh(v, i) => ColliderBuilder::trimesh(v.clone(), i.clone()).ok()?,
+    })
+}
+
+/// A quarter turn about x: rapier's y-axis cylinder onto URDF's z axis.
+fn shape_frame(shape: &ColliderShape) -> Pose {
+    match shape {
+        ColliderShape::Primitive(Primitive::Cylinder { .. }) => {
+            Pose::from_rotation(Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2))
         }
-        Primitive::Sphere { radius } => ColliderBuilder::ball(radius as f32),
-        // rapier's cylinder stands along y; URDF's along z: turn it a quarter about x.
-        Primitive::Cylinder { radius, length } => ColliderBuilder::cylinder(length as f32 / 2.0, radius as f32)
-            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
-        Primitive::Capsule { radius, length } => ColliderBuilder::capsule_z(length as f32 / 2.0, radius as f32),
+        _ => Pose::IDENTITY,
     }
 }
 
@@ -65,22 +98,58 @@ impl RigidWorld {
         }
     }
 
-    /// Adds a body; returns its index.
-    pub fn add_body(&mut self, b: &BodyInit) -> usize {
-        let rb = if b.dynamic { RigidBodyBuilder::dynamic() } else { RigidBodyBuilder::fixed() }
+    /// Adds a body; returns its index, or why a collider could not be built.
+    pub fn add_body(&mut self, b: &BodyInit) -> Result<usize, String> {
+        let mut rb = if b.dynamic { RigidBodyBuilder::dynamic() } else { RigidBodyBuilder::fixed() }
             .pose(b.pose)
             .linvel(b.linvel)
             .angvel(b.angvel)
             // A sleeping body would ignore the fluid's pushes until something woke it.
-            .can_sleep(false)
-            .build();
-        let h = self.world.bodies.insert(rb);
-        let volume = crate::scene::primitive_volume(&b.shape) as f32;
-        let col = collider(&b.shape).density(b.mass / volume).build();
-        let RigidWorld { world, .. } = self;
-        world.colliders.insert_with_parent(col, h, &mut world.bodies);
+            .can_sleep(false);
+        let density = match b.mass {
+            MassSpec::Density(d) => d,
+            MassSpec::Explicit { mass, com, inertia } => {
+                rb = rb.additional_mass_properties(MassProperties::with_inertia_matrix(com, mass, inertia));
+                0.0
+            }
+        };
+        let h = self.world.bodies.insert(rb.build());
+        for (pose, shape) in &b.colliders {
+            let col = collider(shape)
+                .ok_or_else(|| format!("cannot build a collider for {shape:?}"))?
+                .position(*pose * shape_frame(shape))
+                .density(density)
+                .build();
+            let RigidWorld { world, .. } = self;
+            world.colliders.insert_with_parent(col, h, &mut world.bodies);
+        }
         self.handles.push(h);
-        self.handles.len() - 1
+        Ok(self.handles.len() - 1)
+    }
+
+    /// A revolute (free about the joint frame's x) or prismatic (along it) joint between
+    /// bodies `parent` and `child`, with its frame in each body's frame and optional
+    /// limits.
+    pub fn add_joint(
+        &mut self,
+        parent: usize,
+        child: usize,
+        revolute: bool,
+        frame1: Pose,
+        frame2: Pose,
+        limits: Option<[f32; 2]>,
+    ) {
+        let (mask, axis) = if revolute {
+            (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX)
+        } else {
+            (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX)
+        };
+        let mut j = GenericJointBuilder::new(mask).local_frame1(frame1).local_frame2(frame2).contacts_enabled(false);
+        if let Some(l) = limits {
+            j = j.limits(axis, l);
+        }
+        let (h1, h2) = (self.handles[parent], self.handles[child]);
+        self.world.impulse_joints.insert(h1, h2, j.build(), true);
     }
 
     /// The body at `index`.

@@ -126,14 +126,30 @@ pub struct Scene {
     pub settle: Option<Settle>,
     pub boundary_sampling: BoundarySampling,
     pub bodies: Vec<Body>,
+    /// Folders for `package://` URDF paths, resolved against the scene's folder.
+    pub package_paths: Vec<std::path::PathBuf>,
+}
+
+/// Where a body's geometry and mass come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodySource {
+    Primitive {
+        shape: Primitive,
+        mass: f64,
+    },
+    /// A URDF file (path resolved against the scene's folder); `fixed_root` pins its
+    /// root link to the world.
+    Urdf {
+        path: std::path::PathBuf,
+        fixed_root: bool,
+    },
 }
 
 /// A validated rigid body.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
     pub name: String,
-    pub shape: Primitive,
-    pub mass: f64,
+    pub source: BodySource,
     pub position: [f64; 3],
     pub rpy: [f64; 3],
     pub dynamic: bool,
@@ -437,7 +453,13 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
             }
             RawProbe::FluidStats { .. } => ProbeKind::FluidStats,
             RawProbe::BodyState { body, .. } => {
-                if !raw.bodies.iter().any(|b| &b.name == body) {
+                // A URDF body's other link groups are `BODY/LINK`; the link is checked
+                // when the URDF is loaded.
+                let known = raw
+                    .bodies
+                    .iter()
+                    .any(|b| &b.name == body || (b.urdf.is_some() && body.starts_with(&format!("{}/", b.name))));
+                if !known {
                     return Err(c.err(format!("{f}.body"), format!("no body named `{body}` in `bodies`")));
                 }
                 ProbeKind::BodyState { body: body.clone() }
@@ -494,29 +516,49 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         if bodies.iter().any(|o| o.name == b.name) || b.name.is_empty() {
             return Err(c.err(format!("{f}.name"), format!("`{}` is empty or used by another body", b.name)));
         }
-        let shape = match &b.shape {
-            raw::RawShape::Box { size_m } => {
-                for (a, x) in size_m.iter().enumerate() {
-                    c.positive(&format!("{f}.shape.box.size_m[{a}]"), *x)?;
+        let dir = Path::new(file).parent().unwrap_or(Path::new("."));
+        let source = match (&b.shape, &b.urdf) {
+            (Some(shape), None) => {
+                let shape = match shape {
+                    raw::RawShape::Box { size_m } => {
+                        for (a, x) in size_m.iter().enumerate() {
+                            c.positive(&format!("{f}.shape.size_m[{a}]"), *x)?;
+                        }
+                        Primitive::Box { size: *size_m }
+                    }
+                    raw::RawShape::Sphere { radius_m } => {
+                        Primitive::Sphere { radius: c.positive(&format!("{f}.shape.radius_m"), *radius_m)? }
+                    }
+                    raw::RawShape::Cylinder { radius_m, length_m } => Primitive::Cylinder {
+                        radius: c.positive(&format!("{f}.shape.radius_m"), *radius_m)?,
+                        length: c.positive(&format!("{f}.shape.length_m"), *length_m)?,
+                    },
+                    raw::RawShape::Capsule { radius_m, length_m } => Primitive::Capsule {
+                        radius: c.positive(&format!("{f}.shape.radius_m"), *radius_m)?,
+                        length: c.positive(&format!("{f}.shape.length_m"), *length_m)?,
+                    },
+                };
+                let mass = match (b.density_kg_m3, b.mass_kg) {
+                    (Some(d), None) => c.positive(&format!("{f}.density_kg_m3"), d)? * primitive_volume(&shape),
+                    (None, Some(m)) => c.positive(&format!("{f}.mass_kg"), m)?,
+                    _ => return Err(c.err(&f, "give exactly one of density_kg_m3 and mass_kg")),
+                };
+                if b.fixed_root {
+                    return Err(c.err(format!("{f}.fixed_root"), "applies to URDF bodies; use dynamic: false"));
                 }
-                Primitive::Box { size: *size_m }
+                BodySource::Primitive { shape, mass }
             }
-            raw::RawShape::Sphere { radius_m } => {
-                Primitive::Sphere { radius: c.positive(&format!("{f}.shape.sphere.radius_m"), *radius_m)? }
+            (None, Some(u)) => {
+                if b.density_kg_m3.is_some() || b.mass_kg.is_some() {
+                    return Err(c.err(&f, "a URDF body takes its masses from the URDF's inertials"));
+                }
+                let path = dir.join(u);
+                if !path.is_file() {
+                    return Err(c.err(format!("{f}.urdf"), format!("no such file: {}", path.display())));
+                }
+                BodySource::Urdf { path, fixed_root: b.fixed_root }
             }
-            raw::RawShape::Cylinder { radius_m, length_m } => Primitive::Cylinder {
-                radius: c.positive(&format!("{f}.shape.cylinder.radius_m"), *radius_m)?,
-                length: c.positive(&format!("{f}.shape.cylinder.length_m"), *length_m)?,
-            },
-            raw::RawShape::Capsule { radius_m, length_m } => Primitive::Capsule {
-                radius: c.positive(&format!("{f}.shape.capsule.radius_m"), *radius_m)?,
-                length: c.positive(&format!("{f}.shape.capsule.length_m"), *length_m)?,
-            },
-        };
-        let mass = match (b.density_kg_m3, b.mass_kg) {
-            (Some(d), None) => c.positive(&format!("{f}.density_kg_m3"), d)? * primitive_volume(&shape),
-            (None, Some(m)) => c.positive(&format!("{f}.mass_kg"), m)?,
-            _ => return Err(c.err(&f, "give exactly one of density_kg_m3 and mass_kg")),
+            _ => return Err(c.err(&f, "give exactly one of `shape` and `urdf`")),
         };
         let position = c.finite3(&format!("{f}.position_m"), b.position_m)?;
         for a in 0..3 {
@@ -526,8 +568,7 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         }
         bodies.push(Body {
             name: b.name.clone(),
-            shape,
-            mass,
+            source,
             position,
             rpy: c.finite3(&format!("{f}.rpy_rad"), b.rpy_rad)?,
             dynamic: b.dynamic,
@@ -559,5 +600,10 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         settle,
         boundary_sampling,
         bodies,
+        package_paths: raw
+            .package_paths
+            .iter()
+            .map(|p| Path::new(file).parent().unwrap_or(Path::new(".")).join(p))
+            .collect(),
     })
 }

@@ -34,14 +34,23 @@ pub struct RawScene {
     /// Rigid bodies in the scene.
     #[serde(default)]
     pub bodies: Vec<RawBody>,
+    /// Folders in which `package://` mesh paths of URDFs are looked up first
+    /// (relative to the scene file).
+    #[serde(default)]
+    pub package_paths: Vec<String>,
 }
 
-/// A rigid body given inline as a primitive with a density or a mass.
+/// A rigid body: an inline primitive with a density or a mass, or a URDF.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawBody {
     pub name: String,
-    pub shape: RawShape,
+    pub shape: Option<RawShape>,
+    /// A URDF file, relative to the scene file.
+    pub urdf: Option<String>,
+    /// Pin the URDF's root link to the world (its other links still move on joints).
+    #[serde(default)]
+    pub fixed_root: bool,
     pub density_kg_m3: Option<f64>,
     pub mass_kg: Option<f64>,
     #[serde(default)]
