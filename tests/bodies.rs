@@ -135,7 +135,7 @@ fn a_blob_hitting_a_free_body_conserves_momentum_and_an_off_centre_hit_spins_it_
 fn the_flap_gate_hinge_holds_its_limits_while_water_pushes_it() {
     let scene = Scene::load(&repo_path("config/scenes/flap_gate.yaml")).expect("scene");
     let sim = run(&scene);
-    let s = body_series(&sim, "gate/flap");
+    let s = body_series(&sim, "flap");
     let angle = |b: &fluidrig::coupling::BodyState| {
         let q = b.orientation_xyzw;
         // The flap turns about y only: the quaternion is (0, sin(a/2), 0, cos(a/2)).
