@@ -9,7 +9,7 @@ use crate::report::Report;
 use crate::sampling::mesh::MeshError;
 use crate::sampling::Relaxation;
 use crate::scene::{Scene, SceneError, TimeStepping};
-use crate::sim::{container_walls, Simulation};
+use crate::sim::{check_bodies, container_walls, SimError, Simulation};
 use anyhow::{anyhow, Context};
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
@@ -134,9 +134,13 @@ where
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("fluidrig: error: {e:#}");
-            let input = e
-                .chain()
-                .any(|c| c.is::<SceneError>() || c.is::<InputError>() || c.is::<MeshError>() || c.is::<AssetError>());
+            let input = e.chain().any(|c| {
+                c.is::<SceneError>()
+                    || c.is::<InputError>()
+                    || c.is::<MeshError>()
+                    || c.is::<AssetError>()
+                    || matches!(c.downcast_ref::<SimError>(), Some(SimError::Setup(_)))
+            });
             ExitCode::from(if input { 2 } else { 1 })
         }
     }
@@ -199,7 +203,7 @@ fn simulate(
     let threads = pool.current_num_threads();
     let (sim, wall) = pool.install(|| -> anyhow::Result<(Simulation, f64)> {
         let t0 = Instant::now();
-        let mut sim = Simulation::new(&scene).with_context(|| format!("settling {}", path.display()))?;
+        let mut sim = Simulation::new(&scene).with_context(|| format!("{}: setting up", path.display()))?;
         let bar = progress_bar(duration);
         let mut last_shown = 0u64;
         let result = sim.run_until(duration, |s| {
@@ -258,6 +262,7 @@ fn check(path: PathBuf) -> anyhow::Result<()> {
     let scene = Scene::load(&path)?;
     let s = &scene.solver;
     let (walls, offset) = container_walls(&scene);
+    let bodies = check_bodies(&scene).with_context(|| format!("{}: building the bodies", path.display()))?;
     println!("{}: valid scene `{}`", path.display(), scene.name);
     println!("  fluid particles     {}", scene.fluid_particle_count());
     println!("  boundary particles  {} (container walls, {offset:.3e} m behind the interior)", walls.len());
@@ -271,6 +276,9 @@ fn check(path: PathBuf) -> anyhow::Result<()> {
         ),
     }
     println!("  duration            {} s, seed {}", scene.duration, scene.seed);
+    for (name, n) in bodies {
+        println!("  rigid body          {name} ({n} boundary particles)");
+    }
     for p in &scene.probes {
         println!("  probe               {} ({}, {} Hz)", p.name, p.kind.kind_name(), p.rate_hz);
     }

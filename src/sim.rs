@@ -338,6 +338,27 @@ impl Simulation {
     }
 }
 
+/// Builds the scene's rigid bodies once (URDFs read, meshes loaded, bodies sampled) and
+/// returns each rigid body's name and boundary particle count: what `check` reports.
+pub fn check_bodies(scene: &Scene) -> Result<Vec<(String, usize)>, SimError> {
+    if scene.bodies.is_empty() {
+        return Ok(Vec::new());
+    }
+    let s = &scene.solver;
+    let kernel = CubicSpline::new(s.support_radius() as Real);
+    let mut src = BoundarySource::default();
+    let c = Coupling::new(
+        scene,
+        &mut src,
+        &kernel,
+        s.rest_density as Real,
+        wall_sheet_offset(scene),
+        &sampling_params(scene),
+    )
+    .map_err(SimError::Setup)?;
+    Ok(c.bodies.iter().map(|b| (b.name.clone(), b.range.len())).collect())
+}
+
 /// The Poisson-disk sampling parameters of a scene's boundaries.
 pub fn sampling_params(scene: &Scene) -> SamplingParams {
     let b = &scene.boundary_sampling;

@@ -120,6 +120,43 @@ fn a_blow_up_exits_1_and_names_the_step_and_writes_no_report() {
 }
 
 #[test]
+fn bad_bodies_are_rejected() {
+    let body = |b: &str| format!("{GOOD}bodies:\n  - {b}\n");
+    expect_rejected(
+        "both",
+        &body("{ name: a, shape: { type: sphere, radius_m: 0.01 }, urdf: x.urdf, mass_kg: 1.0, position_m: [0.05, 0.01, 0.05] }"),
+        &["bodies[0]", "exactly one of `shape` and `urdf`"],
+    );
+    expect_rejected(
+        "nomass",
+        &body("{ name: a, shape: { type: sphere, radius_m: 0.01 }, position_m: [0.05, 0.01, 0.05] }"),
+        &["bodies[0]", "density_kg_m3 and mass_kg"],
+    );
+    expect_rejected(
+        "nourdf",
+        &body("{ name: a, urdf: missing.urdf, position_m: [0.05, 0.01, 0.05] }"),
+        &["bodies[0].urdf", "no such file"],
+    );
+    expect_rejected(
+        "badshape",
+        &body("{ name: a, shape: { type: box, size_m: [0.01, -0.01, 0.01] }, mass_kg: 1.0 }"),
+        &["bodies[0].shape.size_m[1]", "positive"],
+    );
+    // A URDF whose moving link has no mass: found when the bodies are built.
+    let dir = temp_dir("massless");
+    std::fs::write(
+        dir.join("r.urdf"),
+        r#"<robot name="r"><link name="a"><collision><geometry><sphere radius="0.01"/></geometry></collision></link></robot>"#,
+    )
+    .expect("write");
+    expect_rejected(
+        "massless",
+        &body("{ name: a, urdf: r.urdf, position_m: [0.05, 0.01, 0.05] }"),
+        &["link `a`", "no mass"],
+    );
+}
+
+#[test]
 fn unknown_field_is_rejected() {
     let text = GOOD.replace("particle_radius_m: 0.0025", "particle_radius_m: 0.0025, particle_radious: 1");
     expect_rejected("unknown", &text, &["solver", "unknown field `particle_radious`", "line"]);
