@@ -2,8 +2,9 @@
 //! (see `../shared/design/METHOD.md`), scenes from YAML, offline runs with JSON
 //! reports, and benchmarks.
 //!
-//! Dependency direction: `cli -> {bench} -> sim -> {time, sampling, probes} -> sph`;
-//! `sph` and `sampling` import nothing else of the crate.
+//! Dependency direction: `cli -> {bench, sample_tool} -> sim -> {coupling, time, probes}
+//! -> {sph, rigid, assets, sampling}`; `sph` imports nothing else of the crate, `sampling`
+//! only `util`, and `coupling` is the only room that sees both `sph` and rapier.
 
 pub mod assets;
 pub mod bench;
