@@ -35,12 +35,16 @@ impl Default for Fnv1a {
 }
 
 impl Fnv1a {
-    /// Mixes in the bytes of `w`.
-    pub fn write_u32(&mut self, w: u32) {
-        for b in w.to_le_bytes() {
-            self.0 ^= b as u64;
+    /// Mixes in `bytes`.
+    pub fn write_bytes(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= *b as u64;
             self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
         }
+    }
+    /// Mixes in the bytes of `w`.
+    pub fn write_u32(&mut self, w: u32) {
+        self.write_bytes(&w.to_le_bytes());
     }
     /// The hash so far.
     pub fn finish(&self) -> u64 {

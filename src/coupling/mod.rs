@@ -82,8 +82,9 @@ fn to_pose(iso: &Isometry3<f64>) -> Pose {
 
 /// FNV-1a of a file's bytes: meshes are cached by content, not by name.
 fn file_hash(path: &std::path::Path) -> u64 {
-    let bytes = std::fs::read(path).unwrap_or_default();
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+    let mut h = crate::util::Fnv1a::default();
+    h.write_bytes(&std::fs::read(path).unwrap_or_default());
+    h.finish()
 }
 
 impl Coupling {

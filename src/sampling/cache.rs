@@ -25,12 +25,9 @@ fn folder() -> Option<PathBuf> {
 
 /// FNV-1a of `key` with the sampler version.
 pub fn key_hash(key: &str) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for b in format!("v{SAMPLER_VERSION}|{key}").bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    let mut h = crate::util::Fnv1a::default();
+    h.write_bytes(format!("v{SAMPLER_VERSION}|{key}").as_bytes());
+    h.finish()
 }
 
 fn read(path: &std::path::Path) -> Option<Vec<P3>> {
