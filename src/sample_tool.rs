@@ -2,7 +2,7 @@
 //! walls into boundary particles and reports their quality, per shape.
 
 use crate::assets::{collision_shapes, CollisionShape, ShapeSource};
-use crate::sampling::level_set::{LevelSet, Primitive, P3};
+use crate::sampling::level_set::{LevelSet, P3};
 use crate::sampling::mesh::{load_mesh, MeshLevelSet};
 use crate::sampling::quality::{measure_part, Quality};
 use crate::sampling::{sample_part, Relaxation, SamplingParams};
@@ -44,17 +44,6 @@ pub struct SampleReport {
     pub shapes: Vec<ShapeReport>,
 }
 
-/// Area of a primitive's surface.
-pub fn primitive_area(p: &Primitive) -> f64 {
-    use std::f64::consts::PI;
-    match *p {
-        Primitive::Box { size: [a, b, c] } => 2.0 * (a * b + b * c + c * a),
-        Primitive::Sphere { radius } => 4.0 * PI * radius * radius,
-        Primitive::Cylinder { radius, length } => 2.0 * PI * radius * (length + radius),
-        Primitive::Capsule { radius, length } => 2.0 * PI * radius * length + 4.0 * PI * radius * radius,
-    }
-}
-
 struct Job {
     name: String,
     link: String,
@@ -71,7 +60,7 @@ fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64) -> anyhow::Result<V
     let mut jobs = Vec::new();
     for s in shapes {
         let (kind, level_set, area, signed): (String, Box<dyn LevelSet>, Option<f64>, bool) = match &s.shape {
-            ShapeSource::Primitive(p) => (format!("{p:?}"), Box::new(*p), Some(primitive_area(p)), true),
+            ShapeSource::Primitive(p) => (format!("{p:?}"), Box::new(*p), Some(p.area()), true),
             ShapeSource::Mesh { path, scale } => {
                 let (mesh, closed) = load_mesh(path, *scale)?;
                 if !closed {
@@ -142,22 +131,17 @@ pub fn run(
             let scene = Scene::load(input)?;
             let params = crate::sim::sampling_params(&scene);
             let r = radius.unwrap_or(params.seed.radius);
-            let offset = crate::sim::wall_sheet_offset(&scene);
-            let c = &scene.container;
-            let size = [0, 1, 2].map(|a| c.max[a] - c.min[a] + 2.0 * offset);
-            let centre = [0, 1, 2].map(|a| 0.5 * (c.min[a] + c.max[a]));
-            let b = Primitive::Box { size };
-            let lid = 0.5 * size[2] - 1e-3 * r;
-            let open = c.open_top;
+            let sheet = crate::sim::TankSheet::of(&scene);
+            let c = sheet.centre;
             let job = Job {
                 name: "container".into(),
                 link: String::new(),
-                kind: format!("{b:?} behind the interior by {offset:.4e} m"),
-                origin: Isometry3::translation(centre[0], centre[1], centre[2]),
-                level_set: Box::new(b),
-                area: Some(primitive_area(&b) - if open { size[0] * size[1] } else { 0.0 }),
+                kind: format!("{:?} behind the interior by {:.4e} m", sheet.shape, sheet.offset),
+                origin: Isometry3::translation(c[0], c[1], c[2]),
+                level_set: Box::new(sheet.shape),
+                area: Some(sheet.area()),
                 signed: true,
-                keep: Box::new(move |p: &P3| !(open && p.z >= lid)),
+                keep: Box::new(move |p: &P3| sheet.keeps(p)),
             };
             (vec![job], r)
         }

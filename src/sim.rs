@@ -8,8 +8,8 @@ use crate::probes::ProbeSet;
 use crate::sampling::cache::cached;
 use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive, P3};
 use crate::sampling::poisson_disk::SeedParams;
-use crate::sampling::{sample_part, Relaxation, SamplingParams};
-use crate::scene::{ProbeKind, RelaxationKind, Scene, TimeStepping};
+use crate::sampling::{sample_part, SamplingParams};
+use crate::scene::{ProbeKind, Scene, TimeStepping};
 use crate::sph::boundary_akinci2012::{akinci_psi, wall_offset, BoundarySource, STATIC};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::{FluidWorld, Real, Vec3, WcsphParams};
@@ -364,11 +364,7 @@ pub fn sampling_params(scene: &Scene) -> SamplingParams {
     let b = &scene.boundary_sampling;
     SamplingParams {
         seed: SeedParams { radius: b.radius_factor * scene.solver.spacing(), k: b.k, e: b.e, seed: scene.seed },
-        relaxation: match b.relaxation {
-            RelaxationKind::DensityGradient => Relaxation::DensityGradient,
-            RelaxationKind::Random => Relaxation::Random,
-            RelaxationKind::None => Relaxation::None,
-        },
+        relaxation: b.relaxation,
         iterations: b.iterations,
         f: b.f,
     }
@@ -403,24 +399,62 @@ pub fn wall_sheet_offset(scene: &Scene) -> f64 {
     wall_offset(&CubicSpline::new(h as Real), spacing as Real, &sheet) as f64
 }
 
-/// Boundary particles of the scene's tank, Poisson-disk sampled on the box that lies
-/// `offset` behind its interior surfaces (open top: the lid's samples dropped), and
-/// that offset.
+/// The surface a scene's tank walls are sampled on: a box `offset` behind the
+/// interior's surfaces, centred on the interior, without its lid when the top is open.
+#[derive(Debug, Clone, Copy)]
+pub struct TankSheet {
+    /// The box, in a frame centred on the interior.
+    pub shape: Primitive,
+    pub centre: [f64; 3],
+    pub offset: f64,
+    /// Samples at or above this height (box frame) are the lid's, dropped for an open top.
+    pub lid: Option<f64>,
+}
+
+impl TankSheet {
+    /// The sheet of `scene`'s tank.
+    pub fn of(scene: &Scene) -> TankSheet {
+        let c = &scene.container;
+        let offset = wall_sheet_offset(scene);
+        let size = [0, 1, 2].map(|a| c.max[a] - c.min[a] + 2.0 * offset);
+        let lid = c.open_top.then(|| 0.5 * size[2] - 1e-3 * sampling_params(scene).seed.radius);
+        TankSheet {
+            shape: Primitive::Box { size },
+            centre: [0, 1, 2].map(|a| 0.5 * (c.min[a] + c.max[a])),
+            offset,
+            lid,
+        }
+    }
+
+    /// Whether a point of the box (its frame) belongs to the walls.
+    pub fn keeps(&self, p: &P3) -> bool {
+        self.lid.is_none_or(|lid| p.z < lid)
+    }
+
+    /// Area of the sampled part.
+    pub fn area(&self) -> f64 {
+        let Primitive::Box { size } = self.shape else { unreachable!("a tank is a box") };
+        self.shape.area() - if self.lid.is_some() { size[0] * size[1] } else { 0.0 }
+    }
+}
+
+/// Boundary particles of the scene's tank, Poisson-disk sampled on its [`TankSheet`],
+/// and how far behind the interior surface they lie.
 pub fn container_walls(scene: &Scene) -> (Vec<Vec3>, f64) {
-    let c = &scene.container;
-    let offset = wall_sheet_offset(scene);
+    let sheet = TankSheet::of(scene);
     let params = sampling_params(scene);
-    let size = [0, 1, 2].map(|a| c.max[a] - c.min[a] + 2.0 * offset);
-    let centre = [0, 1, 2].map(|a| 0.5 * (c.min[a] + c.max[a]));
-    let shape = Primitive::Box { size };
-    let lid = 0.5 * size[2] - 1e-3 * params.seed.radius;
-    let open = c.open_top;
-    let keep = move |p: &P3| !(open && p.z >= lid);
-    let walls = sample_part_cached(&format!("{shape:?} open_top={open}"), &shape, &params, &keep)
-        .into_iter()
-        .map(|p| to_vec3([p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]))
-        .collect();
-    (walls, offset)
+    let keep = |p: &P3| sheet.keeps(p);
+    let c = sheet.centre;
+    let walls = sample_part_cached(
+        &format!("{:?} open_top={}", sheet.shape, sheet.lid.is_some()),
+        &sheet.shape,
+        &params,
+        &keep,
+    )
+    .into_iter()
+    .map(|p| to_vec3([p[0] + c[0], p[1] + c[1], p[2] + c[2]]))
+    .collect();
+    (walls, sheet.offset)
 }
 
 fn to_vec3(p: [f64; 3]) -> Vec3 {

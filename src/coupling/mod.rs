@@ -112,7 +112,7 @@ impl Coupling {
                     vec![Group {
                         name: b.name.clone(),
                         shapes: vec![(Isometry3::identity(), ShapeSource::Primitive(*shape))],
-                        mass: MassSpec::Density((*mass / crate::scene::primitive_volume(shape)) as f32),
+                        mass: MassSpec::Density((*mass / shape.volume()) as f32),
                         pose: body_pose,
                         dynamic: b.dynamic,
                         primitive: Some(*shape),

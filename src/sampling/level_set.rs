@@ -69,6 +69,30 @@ pub enum Primitive {
     },
 }
 
+impl Primitive {
+    /// Area of the surface.
+    pub fn area(&self) -> f64 {
+        use std::f64::consts::PI;
+        match *self {
+            Primitive::Box { size: [a, b, c] } => 2.0 * (a * b + b * c + c * a),
+            Primitive::Sphere { radius } => 4.0 * PI * radius * radius,
+            Primitive::Cylinder { radius, length } => 2.0 * PI * radius * (length + radius),
+            Primitive::Capsule { radius, length } => 2.0 * PI * radius * length + 4.0 * PI * radius * radius,
+        }
+    }
+
+    /// Enclosed volume.
+    pub fn volume(&self) -> f64 {
+        use std::f64::consts::PI;
+        match *self {
+            Primitive::Box { size: [a, b, c] } => a * b * c,
+            Primitive::Sphere { radius } => 4.0 / 3.0 * PI * radius.powi(3),
+            Primitive::Cylinder { radius, length } => PI * radius * radius * length,
+            Primitive::Capsule { radius, length } => PI * radius * radius * length + 4.0 / 3.0 * PI * radius.powi(3),
+        }
+    }
+}
+
 impl LevelSet for Primitive {
     fn phi(&self, p: &P3) -> f64 {
         match *self {

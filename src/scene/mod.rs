@@ -7,6 +7,7 @@
 pub mod raw;
 
 pub use crate::sampling::level_set::Primitive;
+pub use crate::sampling::Relaxation;
 pub use raw::Axis;
 use raw::{RawProbe, RawScene, RawTimeStepping, SoundSpeed};
 use std::path::Path;
@@ -157,25 +158,6 @@ pub struct Body {
     pub angular_velocity: [f64; 3],
 }
 
-/// Volume of a primitive.
-pub fn primitive_volume(p: &Primitive) -> f64 {
-    use std::f64::consts::PI;
-    match *p {
-        Primitive::Box { size: [a, b, c] } => a * b * c,
-        Primitive::Sphere { radius } => 4.0 / 3.0 * PI * radius.powi(3),
-        Primitive::Cylinder { radius, length } => PI * radius * radius * length,
-        Primitive::Capsule { radius, length } => PI * radius * radius * length + 4.0 / 3.0 * PI * radius.powi(3),
-    }
-}
-
-/// Which relaxation follows Poisson-disk seeding of boundary surfaces.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RelaxationKind {
-    DensityGradient,
-    Random,
-    None,
-}
-
 /// Validated boundary sampling settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoundarySampling {
@@ -183,7 +165,7 @@ pub struct BoundarySampling {
     pub radius_factor: f64,
     pub k: u32,
     pub e: f64,
-    pub relaxation: RelaxationKind,
+    pub relaxation: Relaxation,
     pub iterations: u32,
     pub f: f64,
 }
@@ -496,9 +478,9 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
         },
         e: c.in_range("boundary_sampling.e", b.e, 1.0, 2.0, "the growth step in Poisson radii")?,
         relaxation: match b.relaxation.as_str() {
-            "density_gradient" => RelaxationKind::DensityGradient,
-            "random" => RelaxationKind::Random,
-            "none" => RelaxationKind::None,
+            "density_gradient" => Relaxation::DensityGradient,
+            "random" => Relaxation::Random,
+            "none" => Relaxation::None,
             other => {
                 return Err(c.err(
                     "boundary_sampling.relaxation",
@@ -539,7 +521,7 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
                     },
                 };
                 let mass = match (b.density_kg_m3, b.mass_kg) {
-                    (Some(d), None) => c.positive(&format!("{f}.density_kg_m3"), d)? * primitive_volume(&shape),
+                    (Some(d), None) => c.positive(&format!("{f}.density_kg_m3"), d)? * shape.volume(),
                     (None, Some(m)) => c.positive(&format!("{f}.mass_kg"), m)?,
                     _ => return Err(c.err(&f, "give exactly one of density_kg_m3 and mass_kg")),
                 };
