@@ -90,18 +90,26 @@ pub struct BoundaryParticles {
 
 impl BoundaryParticles {
     /// `src` sorted into `grid`.
-    pub fn sorted(src: &BoundarySource, mut grid: Grid) -> Self {
-        let keys: Vec<u32> = src.x.iter().map(|p| grid.cell_of(p)).collect();
+    pub fn sorted(src: &BoundarySource, grid: Grid) -> Self {
+        let mut b = BoundaryParticles { x: Vec::new(), v: Vec::new(), psi: Vec::new(), body: Vec::new(), grid };
+        b.resort(src);
+        b
+    }
+
+    /// Sorts `src` again into the same grid, reusing this set's storage (once a step
+    /// while bodies move).
+    pub fn resort(&mut self, src: &BoundarySource) {
+        let keys: Vec<u32> = src.x.iter().map(|p| self.grid.cell_of(p)).collect();
         let mut order = Vec::new();
-        grid.sort(&keys, &mut order);
-        let pick = |i: &u32| *i as usize;
-        BoundaryParticles {
-            x: order.iter().map(|i| src.x[pick(i)]).collect(),
-            v: order.iter().map(|i| src.v[pick(i)]).collect(),
-            psi: order.iter().map(|i| src.psi[pick(i)]).collect(),
-            body: order.iter().map(|i| src.body[pick(i)]).collect(),
-            grid,
+        self.grid.sort(&keys, &mut order);
+        fn gather<T: Copy>(dst: &mut Vec<T>, from: &[T], order: &[u32]) {
+            dst.clear();
+            dst.extend(order.iter().map(|&i| from[i as usize]));
         }
+        gather(&mut self.x, &src.x, &order);
+        gather(&mut self.v, &src.v, &order);
+        gather(&mut self.psi, &src.psi, &order);
+        gather(&mut self.body, &src.body, &order);
     }
 
     /// Number of boundary particles.

@@ -167,7 +167,7 @@ impl FluidWorld {
     /// Re-sorts the boundary after the coupling moved bodies' particles in
     /// `boundary_source`.
     pub fn rebuild_boundary(&mut self) {
-        self.boundary = BoundaryParticles::sorted(&self.boundary_source, self.boundary.grid.clone());
+        self.boundary.resort(&self.boundary_source);
     }
 
     /// Densities and pressures (see [`wcsph::compute_densities`]).
