@@ -2,19 +2,7 @@
 //! which file, which field and what is wrong; good input runs and writes a report.
 
 mod common;
-use common::repo_path;
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn fluidrig(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fluidrig")).args(args).output().expect("binary runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("fluidrig-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
-}
+use common::{fluidrig, repo_path, temp_dir};
 
 const GOOD: &str = r#"
 name: tiny

@@ -2,21 +2,10 @@
 //! the PLY, and clear errors for bad input.
 
 mod common;
-use common::repo_path;
-use std::process::{Command, Output};
-
-fn fluidrig(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fluidrig"))
-        .args(args)
-        .env("FLUIDRIG_CACHE_DIR", std::env::temp_dir().join(format!("fluidrig-cache-{}", std::process::id())))
-        .output()
-        .expect("binary runs")
-}
+use common::{fluidrig, repo_path, temp_dir};
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("fluidrig-sample-{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("dir");
-    d.join(name)
+    temp_dir("sample").join(name)
 }
 
 #[test]

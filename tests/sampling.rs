@@ -2,7 +2,7 @@
 //! farther than 1.05 r from a sample, same seed same samples.
 
 use fluidrig::sampling::level_set::{LevelSet, Offset, Primitive, P3};
-use fluidrig::sampling::quality::{measure, random_surface_points};
+use fluidrig::sampling::quality::measure;
 use fluidrig::sampling::{sample, SamplingParams};
 
 /// Checks the three properties on the zero set of `ls` sampled at radius `r`.
@@ -82,7 +82,6 @@ fn same_seed_same_samples_other_seed_other_samples() {
     let c = sample(&s, &SamplingParams::paper(0.005, 4)).set.points;
     assert_eq!(a, b);
     assert_ne!(a, c);
-    let _ = random_surface_points(&s, 1, 1e-9, 0);
 }
 
 #[test]

@@ -3,14 +3,12 @@
 //! errors that name the file and the element.
 
 mod common;
-use common::repo_path;
+use common::{repo_path, temp_dir};
 use fluidrig::assets::{load_robot, JointKind, ShapeSource};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("fluidrig-urdf-{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("dir");
-    d.join(name)
+    temp_dir("urdf").join(name)
 }
 
 #[test]

@@ -6,6 +6,23 @@ use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
 use std::path::PathBuf;
 
+/// Runs the `fluidrig` binary with `args`, its sample cache in a folder of this test
+/// run's own.
+pub fn fluidrig(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_fluidrig"))
+        .args(args)
+        .env("FLUIDRIG_CACHE_DIR", std::env::temp_dir().join(format!("fluidrig-cache-{}", std::process::id())))
+        .output()
+        .expect("binary runs")
+}
+
+/// A fresh folder for this test run, named after `tag`.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fluidrig-test-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
 /// A path inside the repository.
 pub fn repo_path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
