@@ -8,8 +8,9 @@ use crate::bench;
 use crate::report::Report;
 use crate::sampling::mesh::MeshError;
 use crate::sampling::Relaxation;
-use crate::scene::{Scene, SceneError, TimeStepping};
+use crate::scene::{Scene, SceneError};
 use crate::sim::{check_bodies, container_walls, SimError, Simulation};
+use crate::time::Stepper;
 use anyhow::{anyhow, Context};
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
@@ -269,10 +270,15 @@ fn check(path: PathBuf) -> anyhow::Result<()> {
     println!("  particle radius     {} m, support h = {} m", s.particle_radius, s.support_radius());
     println!("  speed of sound      {:.3} m/s", s.speed_of_sound);
     match scene.time_stepping {
-        TimeStepping::Constant { dt } => println!("  time stepping       constant, dt = {dt:e} s"),
-        TimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max } => println!(
-            "  time stepping       global CFL, lambda_v {lambda_v}, lambda_f {lambda_f}, lambda_c {lambda_c}, \
-             dt in [{dt_min:e}, {dt_max:e}] s"
+        Stepper::Constant { dt } => println!("  time stepping       constant, dt = {dt:e} s"),
+        Stepper::GlobalCfl(cfl) | Stepper::Individual(cfl) => println!(
+            "  time stepping       {}, lambda_v {}, lambda_f {}, lambda_c {}, dt in [{:e}, {:e}] s",
+            scene.time_stepping.mode(),
+            cfl.lambda_v,
+            cfl.lambda_f,
+            cfl.lambda_c,
+            cfl.dt_min,
+            cfl.dt_max
         ),
     }
     println!("  duration            {} s, seed {}", scene.duration, scene.seed);

@@ -19,6 +19,12 @@ pub struct Report {
     /// How many steps each condition set (`constant`, `velocity`, `force`, `acoustic`,
     /// `dt_max`, `dt_min`).
     pub dt_limits: BTreeMap<String, u64>,
+    /// `constant`, `global_cfl` or `individual`.
+    pub time_stepping: String,
+    /// Mean fraction of fluid particles active per step (1 unless individual).
+    pub active_fraction: f64,
+    /// Steps an adaptive mode halved to keep a particle under the speed and CFL bounds.
+    pub dt_reductions: u64,
     /// FNV-1a of the final particle ids, positions and velocities, as hex.
     pub state_hash: String,
     pub probes: Vec<ProbeSeries>,
@@ -91,6 +97,9 @@ impl Report {
             simulated_s: sim.t,
             dt_s: DtSummary { min: if sim.steps > 0 { st.min } else { 0.0 }, mean: st.sum / steps, max: st.max },
             dt_limits: st.limits.iter().map(|(l, n)| (l.name().to_string(), *n)).collect(),
+            time_stepping: sim.stepper.mode().to_string(),
+            active_fraction: sim.active_fraction(),
+            dt_reductions: st.reductions,
             state_hash: format!("{:016x}", sim.state_hash()),
             probes: sim.probes.series(),
             timing: Timing { threads, wall_s, phases_s, us_per_particle_step: stepping * 1e6 / (steps * particles) },

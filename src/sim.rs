@@ -9,7 +9,7 @@ use crate::sampling::cache::cached;
 use crate::sampling::level_set::{FlatPatch, LevelSet, Primitive, P3};
 use crate::sampling::poisson_disk::SeedParams;
 use crate::sampling::{sample_part, SamplingParams};
-use crate::scene::{ProbeKind, Scene, TimeStepping};
+use crate::scene::{ProbeKind, Scene};
 use crate::sph::boundary_akinci2012::{akinci_psi, wall_offset, BoundarySource, STATIC};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::{FluidWorld, Real, Vec3, WcsphParams};
@@ -88,13 +88,30 @@ pub struct DtStats {
     pub sum: f64,
     /// How many steps each condition set.
     pub limits: Vec<(DtLimit, u64)>,
+    /// Steps an adaptive mode halved because the step it chose would have moved a
+    /// particle too far or too fast (see [`Simulation::step`]).
+    pub reductions: u64,
 }
 
 impl Default for DtStats {
     fn default() -> Self {
-        DtStats { min: f64::INFINITY, max: 0.0, sum: 0.0, limits: DtLimit::ALL.iter().map(|&l| (l, 0)).collect() }
+        DtStats {
+            min: f64::INFINITY,
+            max: 0.0,
+            sum: 0.0,
+            limits: DtLimit::ALL.iter().map(|&l| (l, 0)).collect(),
+            reductions: 0,
+        }
     }
 }
+
+/// Largest compression rho / rho0 - 1 a run may reach before it is stopped as blown
+/// up. WCSPH is tuned (c_s about 10 v_max) for errors near 1 %, and Tait's
+/// pressure at 30 % compression is 5.3 B, about 250 times the hydrostatic pressure of
+/// a metre of water at c_s = 30 m/s: past that the run is no longer water, and the
+/// error only grows (measured: the stable stress cases stay below 12 %, see
+/// `fluidrig bench stability`).
+pub const DENSITY_RUNAWAY: f64 = 0.3;
 
 /// A running scene.
 pub struct Simulation {
@@ -112,6 +129,9 @@ pub struct Simulation {
     pub phase_times: PhaseTimes,
     /// Steps of the damped run before t = 0.
     pub settle_steps: u64,
+    /// Under individual steps, make every particle active in every step (then the
+    /// run equals a global-CFL run with the same numbers: a check of the mode).
+    pub all_active: bool,
     settling: bool,
 }
 
@@ -196,16 +216,14 @@ impl Simulation {
             }
         }
         let mut world = FluidWorld::new(params, x, v, boundary, domain_min, domain_max);
+        if matches!(scene.time_stepping, Stepper::Individual(_)) {
+            world.enable_individual_steps();
+        }
         if let Some(c) = &coupling {
             c.update_boundary(&mut world);
         }
 
-        let stepper = match scene.time_stepping {
-            TimeStepping::Constant { dt } => Stepper::Constant { dt },
-            TimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max } => {
-                Stepper::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max }
-            }
-        };
+        let stepper = scene.time_stepping;
         let fluid_initial = world.fluid.len();
         let probes = ProbeSet::new(scene);
         let mut sim = Simulation {
@@ -220,6 +238,7 @@ impl Simulation {
             dt_stats: DtStats::default(),
             phase_times: PhaseTimes::default(),
             settle_steps: 0,
+            all_active: false,
             settling: false,
         };
         sim.settle()?;
@@ -247,15 +266,59 @@ impl Simulation {
     }
 
     /// One step, no longer than `max_dt`. Returns the step taken.
+    ///
+    /// Blow-up is caught within the step, before anything is written: non-finite
+    /// accelerations; a step that would move a particle faster than sound or further
+    /// than h/2 (an adaptive mode halves such a step down to dt_min instead, and counts
+    /// it); a non-finite particle after the step; a density error past
+    /// [`DENSITY_RUNAWAY`]. Each stops the run with the step, the time and the cause.
     pub fn step(&mut self, max_dt: f64) -> Result<f64, SimError> {
         let w = &mut self.world;
         let pt = &mut self.phase_times;
+        let blow_up = |dt: f64, cause: String| SimError::BlowUp { step: self.steps + 1, t: self.t + dt, cause };
         pt.time(Phase::Forces, || w.compute_accelerations());
+        let (h, c) = (w.params.h as f64, w.params.sound_speed as f64);
         let (dt, limit) = pt.time(Phase::StepSize, || {
             let (v_max, a_max) = (w.max_speed() as f64, w.max_accel() as f64);
-            self.stepper.next_dt(w.params.h as f64, w.params.sound_speed as f64, v_max, a_max)
+            self.stepper.next_dt(h, c, v_max, a_max)
         });
-        let dt = dt.min(max_dt);
+        let mut dt = dt.min(max_dt);
+        if let Some(i) = w.first_non_finite_accel() {
+            return Err(blow_up(
+                dt,
+                format!(
+                    "fluid particle {} has a non-finite acceleration {:?} at x = {:?}",
+                    w.fluid.id[i], w.fluid.a[i], w.fluid.x[i]
+                ),
+            ));
+        }
+        // WCSPH assumes flow far slower than sound, and no particle may cross a large
+        // part of its neighbourhood in one step (the CFL bound; lambda_v = 0.1 keeps it
+        // to a tenth of h, so half of h is far past it). Checked on the velocities the
+        // step would give, before it is taken.
+        loop {
+            let v_new = pt.time(Phase::StepSize, || w.max_speed_after(dt as Real) as f64);
+            if v_new <= c && v_new * dt <= 0.5 * h {
+                break;
+            }
+            if self.stepper.adapts() && 0.5 * dt >= self.stepper.dt_min() {
+                dt *= 0.5;
+                self.dt_stats.reductions += 1;
+                continue;
+            }
+            let what = if v_new > c {
+                format!("faster than the speed of sound {c:.3} m/s")
+            } else {
+                format!("{:.2} support radii in one step (CFL bound 0.5)", v_new * dt / h)
+            };
+            return Err(blow_up(
+                dt,
+                format!(
+                    "a fluid particle would move at {v_new:.3} m/s, {what}; the step {dt:.3e} s is too large, \
+                     or the speed of sound too small, for this flow"
+                ),
+            ));
+        }
         pt.time(Phase::Integrate, || w.integrate(dt as Real));
         // Bodies are held where they are while the fluid settles before t = 0.
         if let Some(c) = self.coupling.as_mut().filter(|_| !self.settling) {
@@ -265,39 +328,37 @@ impl Simulation {
             });
         }
         if let Some(i) = w.first_non_finite() {
-            return Err(SimError::BlowUp {
-                step: self.steps + 1,
-                t: self.t + dt,
-                cause: format!(
+            return Err(blow_up(
+                dt,
+                format!(
                     "fluid particle {} became non-finite (x = {:?}, v = {:?}); the step {dt:.3e} s \
                      is too large for this resolution and speed of sound",
                     w.fluid.id[i], w.fluid.x[i], w.fluid.v[i]
                 ),
-            });
+            ));
         }
-        // WCSPH assumes flow far slower than sound, and no particle may cross a large
-        // part of its neighbourhood in one step (the CFL bound; lambda_v = 0.1 keeps it
-        // to a tenth of h, so half of h is far past it). Either means the step was too
-        // large and the run is already wrong: caught here, before such particles tunnel
-        // through walls and vanish as "escaped".
-        let (v_max, c, h) = (w.max_speed() as f64, w.params.sound_speed as f64, w.params.h as f64);
-        if v_max > c || v_max * dt > 0.5 * h {
-            let what = if v_max > c {
-                format!("faster than the speed of sound {c:.3} m/s")
-            } else {
-                format!("{:.2} support radii in one step (CFL bound 0.5)", v_max * dt / h)
-            };
-            return Err(SimError::BlowUp {
-                step: self.steps + 1,
-                t: self.t + dt,
-                cause: format!(
-                    "a fluid particle moves at {v_max:.3} m/s, {what}; the step {dt:.3e} s is too large, \
-                     or the speed of sound too small, for this flow"
-                ),
-            });
-        }
-        pt.time(Phase::Neighbours, || w.update_neighbours());
+        let all_active = self.all_active;
+        pt.time(Phase::Neighbours, || {
+            w.sort_particles();
+            if let Stepper::Individual(cfl) = &self.stepper {
+                let pc = cfl.per_particle(h, c);
+                w.update_activity(&|v, a| pc.dt(v, a), all_active);
+            }
+            w.build_lists();
+        });
         pt.time(Phase::Density, || w.compute_densities());
+        let (worst, rho) = w.max_compression();
+        if !(worst <= DENSITY_RUNAWAY) {
+            return Err(blow_up(
+                dt,
+                format!(
+                    "density error runaway: a fluid particle reached rho = {rho:.1} kg/m^3, compressed {:.0} % \
+                     (limit {:.0} %); the speed of sound is too small for this flow, or the step too large",
+                    100.0 * worst,
+                    100.0 * DENSITY_RUNAWAY
+                ),
+            ));
+        }
         self.t += dt;
         self.steps += 1;
         let st = &mut self.dt_stats;
@@ -312,6 +373,15 @@ impl Simulation {
             pt.time(Phase::Probes, || probes.sample_due(t, world, coupling));
         }
         Ok(dt)
+    }
+
+    /// Mean fraction of fluid particles active per step under individual steps (1
+    /// otherwise).
+    pub fn active_fraction(&self) -> f64 {
+        match &self.world.fluid.steps {
+            Some(st) if st.particle_steps > 0 => st.active_sum as f64 / st.particle_steps as f64,
+            _ => 1.0,
+        }
     }
 
     /// Steps until simulated time `t_end`, calling `progress` after each step.

@@ -79,7 +79,7 @@ fn grid_lists(
     bgrid.sort(&bkeys, &mut border);
     let bsorted: Vec<Vec3> = border.iter().map(|&i| bx[i as usize]).collect();
     let mut lists = NeighbourLists::default();
-    lists.build(&sorted, &grid, &bsorted, &bgrid, h);
+    lists.build(&sorted, &grid, &bsorted, &bgrid, h, None);
     (sorted, lists, bsorted)
 }
 

@@ -8,8 +8,9 @@ pub mod raw;
 
 pub use crate::sampling::level_set::Primitive;
 pub use crate::sampling::Relaxation;
+use crate::time::{Cfl, Stepper};
 pub use raw::Axis;
-use raw::{RawProbe, RawScene, RawTimeStepping, SoundSpeed};
+use raw::{RawCfl, RawProbe, RawScene, RawTimeStepping, SoundSpeed};
 use std::path::Path;
 
 /// What was wrong with a scene, and where.
@@ -73,13 +74,6 @@ impl Solver {
     }
 }
 
-/// How the step size is chosen.
-#[derive(Debug, Clone, PartialEq)]
-pub enum TimeStepping {
-    Constant { dt: f64 },
-    GlobalCfl { lambda_v: f64, lambda_f: f64, lambda_c: f64, dt_min: f64, dt_max: f64 },
-}
-
 /// What a probe measures.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ProbeKind {
@@ -119,7 +113,7 @@ pub struct Scene {
     pub container: Container,
     pub fluid_blocks: Vec<FluidBlock>,
     pub solver: Solver,
-    pub time_stepping: TimeStepping,
+    pub time_stepping: Stepper,
     pub duration: f64,
     pub seed: u64,
     pub probes: Vec<Probe>,
@@ -263,6 +257,33 @@ impl Checker<'_> {
             Err(self.err(field, format!("must be zero or positive, got {x}")))
         }
     }
+    fn cfl(&self, r: &RawCfl, defaults: Cfl) -> Result<Cfl, SceneError> {
+        let number = |field: &str, x: Option<f64>, default: f64| match x {
+            None => Ok(default),
+            Some(x) => self.in_range(&format!("time_stepping.{field}"), x, 1e-4, 1.0, "a CFL number"),
+        };
+        let lambda_c = match r.lambda_c {
+            Some(x) if x == f64::INFINITY => x,
+            x => number("lambda_c", x, defaults.lambda_c).map_err(|e| SceneError {
+                message: format!("{}; or .inf to drop the acoustic limit", e.message),
+                ..e
+            })?,
+        };
+        let dt_min = self.positive("time_stepping.dt_min_s", r.dt_min_s)?;
+        let dt_max = self.positive("time_stepping.dt_max_s", r.dt_max_s)?;
+        if dt_min > dt_max {
+            return Err(
+                self.err("time_stepping.dt_min_s", format!("must not exceed dt_max_s = {dt_max}, got {dt_min}"))
+            );
+        }
+        Ok(Cfl {
+            lambda_v: number("lambda_v", r.lambda_v, defaults.lambda_v)?,
+            lambda_f: number("lambda_f", r.lambda_f, defaults.lambda_f)?,
+            lambda_c,
+            dt_min,
+            dt_max,
+        })
+    }
     fn in_range(&self, field: &str, x: f64, lo: f64, hi: f64, why: &str) -> Result<f64, SceneError> {
         self.finite(field, x)?;
         if x >= lo && x <= hi {
@@ -386,20 +407,9 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
     };
 
     let time_stepping = match raw.time_stepping {
-        RawTimeStepping::Constant { dt_s } => TimeStepping::Constant { dt: c.positive("time_stepping.dt_s", dt_s)? },
-        RawTimeStepping::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min_s, dt_max_s } => {
-            let lv = c.in_range("time_stepping.lambda_v", lambda_v, 1e-4, 1.0, "a CFL number")?;
-            let lf = c.in_range("time_stepping.lambda_f", lambda_f, 1e-4, 1.0, "a CFL number")?;
-            let lc = c.in_range("time_stepping.lambda_c", lambda_c, 1e-4, 1.0, "a CFL number")?;
-            let dt_min = c.positive("time_stepping.dt_min_s", dt_min_s)?;
-            let dt_max = c.positive("time_stepping.dt_max_s", dt_max_s)?;
-            if dt_min > dt_max {
-                return Err(
-                    c.err("time_stepping.dt_min_s", format!("must not exceed dt_max_s = {dt_max}, got {dt_min}"))
-                );
-            }
-            TimeStepping::GlobalCfl { lambda_v: lv, lambda_f: lf, lambda_c: lc, dt_min, dt_max }
-        }
+        RawTimeStepping::Constant { dt_s } => Stepper::Constant { dt: c.positive("time_stepping.dt_s", dt_s)? },
+        RawTimeStepping::GlobalCfl(r) => Stepper::GlobalCfl(c.cfl(&r, Cfl::GLOBAL)?),
+        RawTimeStepping::Individual(r) => Stepper::Individual(c.cfl(&r, Cfl::INDIVIDUAL)?),
     };
 
     let duration = c.positive("duration_s", raw.duration_s)?;

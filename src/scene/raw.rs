@@ -245,29 +245,21 @@ impl<'de> Deserialize<'de> for SoundSpeed {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
 pub enum RawTimeStepping {
-    Constant {
-        dt_s: f64,
-    },
-    GlobalCfl {
-        #[serde(default = "default_lambda_v")]
-        lambda_v: f64,
-        #[serde(default = "default_lambda_f")]
-        lambda_f: f64,
-        #[serde(default = "default_lambda_c")]
-        lambda_c: f64,
-        dt_min_s: f64,
-        dt_max_s: f64,
-    },
+    Constant { dt_s: f64 },
+    GlobalCfl(RawCfl),
+    Individual(RawCfl),
 }
 
-fn default_lambda_v() -> f64 {
-    0.1
-}
-fn default_lambda_f() -> f64 {
-    0.05
-}
-fn default_lambda_c() -> f64 {
-    0.2
+/// CFL numbers of an adaptive mode; absent ones take the mode's defaults (the paper's).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCfl {
+    pub lambda_v: Option<f64>,
+    pub lambda_f: Option<f64>,
+    /// `.inf` drops the acoustic limit.
+    pub lambda_c: Option<f64>,
+    pub dt_min_s: f64,
+    pub dt_max_s: f64,
 }
 
 /// A measurement sampled during the run, selected by `kind`. Every kind takes an

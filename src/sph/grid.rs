@@ -9,6 +9,7 @@
 //! apart and no neighbour is lost.
 
 use super::Vec3;
+use rayon::prelude::*;
 use std::ops::Range;
 
 /// Marks a particle that is to be dropped by [`Grid::sort`].
@@ -111,6 +112,66 @@ impl Grid {
                     f(s..e);
                 }
             }
+        }
+    }
+
+    /// Cells along each axis of the coarse grid whose cells are `reach` cells (h) wide.
+    pub fn coarse_dims(&self) -> [usize; 3] {
+        self.dims.map(|d| d.div_ceil(self.reach))
+    }
+
+    /// Linear index of `p`'s coarse cell (h wide, x fastest).
+    #[inline(always)]
+    pub fn coarse_of(&self, p: &Vec3) -> usize {
+        let c = self.cell_coords(p).map(|c| c / self.reach);
+        let cd = self.coarse_dims();
+        c[0] + cd[0] * (c[1] + cd[1] * c[2])
+    }
+
+    /// The smallest of `values` (one per sorted particle) in each coarse cell, infinity
+    /// where a cell is empty.
+    pub fn coarse_min(&self, values: &[f32], out: &mut Vec<f32>) {
+        let cd = self.coarse_dims();
+        let r = self.reach;
+        out.resize(cd[0] * cd[1] * cd[2], f32::INFINITY);
+        out.par_chunks_mut(cd[0]).enumerate().for_each(|(row, out)| {
+            let (cy, cz) = (row % cd[1], row / cd[1]);
+            for (cx, o) in out.iter_mut().enumerate() {
+                let (x0, x1) = (cx * r, ((cx + 1) * r).min(self.dims[0]) - 1);
+                let mut m = f32::INFINITY;
+                for z in cz * r..((cz + 1) * r).min(self.dims[2]) {
+                    for y in cy * r..((cy + 1) * r).min(self.dims[1]) {
+                        let s = self.cell_start[self.linear(x0, y, z)] as usize;
+                        let e = self.cell_start[self.linear(x1, y, z) + 1] as usize;
+                        m = values[s..e].iter().fold(m, |m, &v| m.min(v));
+                    }
+                }
+                *o = m;
+            }
+        });
+    }
+
+    /// Replaces each coarse cell's value by the smallest in its 3 x 3 x 3 block of
+    /// coarse cells (separable: three passes through `tmp`). Every particle closer than
+    /// h to a point lies in that block around the point's coarse cell.
+    pub fn coarse_dilate_min(&self, field: &mut Vec<f32>, tmp: &mut Vec<f32>) {
+        let cd = self.coarse_dims();
+        let strides = [1, cd[0], cd[0] * cd[1]];
+        for a in 0..3 {
+            tmp.resize(field.len(), 0.0);
+            let (src, n, stride) = (&*field, cd[a], strides[a]);
+            tmp.par_iter_mut().enumerate().for_each(|(c, t)| {
+                let k = (c / stride) % n;
+                let mut m = src[c];
+                if k > 0 {
+                    m = m.min(src[c - stride]);
+                }
+                if k + 1 < n {
+                    m = m.min(src[c + stride]);
+                }
+                *t = m;
+            });
+            std::mem::swap(field, tmp);
         }
     }
 

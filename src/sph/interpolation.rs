@@ -98,7 +98,7 @@ impl FluidWorld {
         let f = &self.fluid;
         let best = (0..f.len())
             .into_par_iter()
-            .filter(|&i| self.lists.fluid_of(i).len() as u32 >= min_neighbours)
+            .filter(|&i| self.has_fluid_neighbours(i, min_neighbours))
             .map(|i| sign * f.x[i][axis] as f64)
             .reduce(|| f64::NEG_INFINITY, f64::max);
         if best.is_finite() {
@@ -106,6 +106,20 @@ impl FluidWorld {
         } else {
             f64::NAN
         }
+    }
+
+    /// Whether fluid particle `i` has at least `n` fluid neighbours closer than h,
+    /// counted from the grid (neighbour lists are partial under individual steps).
+    pub fn has_fluid_neighbours(&self, i: usize, n: u32) -> bool {
+        let (x, h2) = (&self.fluid.x, self.params.h * self.params.h);
+        let xi = x[i];
+        let mut count = 0u32;
+        self.grid.for_each_range(&xi, |r| {
+            if count < n {
+                count += r.filter(|&j| j != i && (xi - x[j]).norm_squared() < h2).count() as u32;
+            }
+        });
+        count >= n
     }
 
     /// Density error, kinetic energy, speed and counts.

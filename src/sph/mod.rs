@@ -34,6 +34,46 @@ pub struct FluidParticles {
     pub p: Vec<Real>,
     /// Stable identity of each particle across reorderings.
     pub id: Vec<u32>,
+    /// Per-particle step state, under individual time steps only.
+    pub steps: Option<ParticleSteps>,
+}
+
+/// What individual (per-particle) time steps keep for each particle (the paper's
+/// Algorithm 3). A particle is *active* in a step when its forces, density rate and
+/// neighbour list are recomputed; an inactive one keeps its last acceleration and
+/// extrapolates its density with its last drho/dt.
+#[derive(Debug, Clone, Default)]
+pub struct ParticleSteps {
+    /// Time since the particle's forces were last computed, s.
+    pub age: Vec<Real>,
+    /// drho/dt from the continuity equation at the last force pass.
+    pub drho: Vec<Real>,
+    /// Whether the particle is active in the current step.
+    pub active: Vec<bool>,
+    /// Scratch: each particle's own step condition.
+    cond: Vec<Real>,
+    /// Scratch: per coarse cell condition minima.
+    coarse: Vec<Real>,
+    coarse_tmp: Vec<Real>,
+    /// The last step, by which inactive densities are extrapolated.
+    pub last_dt: Real,
+    /// Active particle-steps summed over the run (for the mean active fraction).
+    pub active_sum: u64,
+    /// Particle-steps summed over the run.
+    pub particle_steps: u64,
+}
+
+impl ParticleSteps {
+    /// All `n` particles active, none aged.
+    pub fn new(n: usize) -> ParticleSteps {
+        ParticleSteps { age: vec![0.0; n], drho: vec![0.0; n], active: vec![true; n], ..Default::default() }
+    }
+
+    /// Whether particle `i` is active (always, without individual steps).
+    #[inline(always)]
+    pub fn is_active(steps: &Option<ParticleSteps>, i: usize) -> bool {
+        steps.as_ref().is_none_or(|s| s.active[i])
+    }
 }
 
 impl FluidParticles {
@@ -60,6 +100,11 @@ impl FluidParticles {
         gather(&mut self.rho, order);
         gather(&mut self.p, order);
         gather(&mut self.id, order);
+        if let Some(s) = &mut self.steps {
+            gather(&mut s.age, order);
+            gather(&mut s.drho, order);
+            gather(&mut s.active, order);
+        }
     }
 }
 
@@ -118,6 +163,7 @@ impl FluidWorld {
             rho: vec![params.rho0; n],
             p: vec![0.0; n],
             id: (0..n as u32).collect(),
+            steps: None,
         };
         let mut w = FluidWorld {
             params,
@@ -143,6 +189,62 @@ impl FluidWorld {
     /// Removes particles that left the domain, sorts the rest by cell and rebuilds the
     /// neighbour lists.
     pub fn update_neighbours(&mut self) {
+        self.sort_particles();
+        self.build_lists();
+    }
+
+    /// Neighbour lists of the active particles (all without individual steps); inactive
+    /// ones get empty lists.
+    pub fn build_lists(&mut self) {
+        let h = self.params.h;
+        let active = self.fluid.steps.as_ref().map(|s| &s.active[..]);
+        self.lists.build(&self.fluid.x, &self.grid, &self.boundary.x, &self.boundary.grid, h, active);
+    }
+
+    /// Switches individual time steps on: every particle active and unaged.
+    pub fn enable_individual_steps(&mut self) {
+        self.fluid.steps = Some(ParticleSteps::new(self.fluid.len()));
+    }
+
+    /// Decides which particles are active in the coming step (individual steps only;
+    /// particles must be sorted). Particle j's own condition is `cond(|v_j|, |a_j|)`;
+    /// particle i's step dt_i is the smallest condition within the 3 x 3 x 3 coarse
+    /// cells (h wide) around it, a superset of its neighbours, and 0 near a moving
+    /// body's boundary particles, whose force sums need every fluid neighbour's
+    /// current terms. As in the paper, i is active once dt_i has passed since its last
+    /// force pass (t_last + dt_i <= t), so its step is between dt_i and dt_i plus one
+    /// system step; the individual CFL numbers are half the global ones for that.
+    /// `all` forces every particle active. Returns the number of active particles.
+    pub fn update_activity(&mut self, cond: &(dyn Fn(Real, Real) -> Real + Sync), all: bool) -> usize {
+        let Some(st) = self.fluid.steps.as_mut() else { return self.fluid.len() };
+        let (v, a) = (&self.fluid.v, &self.fluid.a);
+        let n = v.len();
+        st.active.resize(n, true);
+        if all {
+            st.active.iter_mut().for_each(|x| *x = true);
+        } else {
+            (0..n).into_par_iter().map(|i| cond(v[i].norm(), a[i].norm())).collect_into_vec(&mut st.cond);
+            self.grid.coarse_min(&st.cond, &mut st.coarse);
+            for (x, &b) in self.boundary.x.iter().zip(&self.boundary.body) {
+                if b != boundary_akinci2012::STATIC {
+                    st.coarse[self.grid.coarse_of(x)] = 0.0;
+                }
+            }
+            self.grid.coarse_dilate_min(&mut st.coarse, &mut st.coarse_tmp);
+            let (grid, x, coarse, age) = (&self.grid, &self.fluid.x, &st.coarse, &st.age);
+            st.active.par_iter_mut().enumerate().for_each(|(i, act)| {
+                let dt_i = coarse[grid.coarse_of(&x[i])];
+                *act = age[i] >= dt_i * 0.999;
+            });
+        }
+        let count = st.active.par_iter().filter(|&&a| a).count();
+        st.active_sum += count as u64;
+        st.particle_steps += n as u64;
+        count
+    }
+
+    /// Removes particles that left the domain and sorts the rest by cell.
+    pub fn sort_particles(&mut self) {
         let (lo, hi) = (self.domain_min, self.domain_max);
         let grid = &self.grid;
         self.fluid
@@ -160,8 +262,6 @@ impl FluidWorld {
         self.grid.sort(&self.keys, &mut self.order);
         self.escaped += (self.fluid.len() - self.order.len()) as u64;
         self.fluid.permute(&self.order);
-        let h = self.params.h;
-        self.lists.build(&self.fluid.x, &self.grid, &self.boundary.x, &self.boundary.grid, h);
     }
 
     /// Re-sorts the boundary after the coupling moved bodies' particles in
@@ -181,13 +281,32 @@ impl FluidWorld {
     }
 
     /// Semi-implicit Euler: v += dt a, then x += dt v.
+    ///
+    /// Under individual steps every particle moves as if it took one step of
+    /// dt' = age + dt from its last force pass with its last acceleration (the paper's
+    /// eq. 20: v = v_last + dt' a, x = x_last + dt' v). Written incrementally, from the
+    /// state at t: v += dt a, x += dt v + age dt a; active particles have age 0 and take
+    /// the plain step.
     pub fn integrate(&mut self, dt: Real) {
-        self.fluid.v.par_iter_mut().zip(self.fluid.x.par_iter_mut()).zip(self.fluid.a.par_iter()).for_each(
-            |((v, x), a)| {
+        let f = &mut self.fluid;
+        let Some(st) = f.steps.as_mut() else {
+            f.v.par_iter_mut().zip(f.x.par_iter_mut()).zip(f.a.par_iter()).for_each(|((v, x), a)| {
                 *v += a * dt;
                 *x += *v * dt;
-            },
-        );
+            });
+            return;
+        };
+        st.last_dt = dt;
+        f.v.par_iter_mut()
+            .zip(f.x.par_iter_mut())
+            .zip(f.a.par_iter())
+            .zip(st.age.par_iter_mut().zip(&st.active))
+            .for_each(|(((v, x), a), (age, &active))| {
+                let aged = if active { 0.0 } else { *age };
+                *v += a * dt;
+                *x += *v * dt + a * (aged * dt);
+                *age = aged + dt;
+            });
     }
 
     /// Multiplies every velocity by `factor` (damping while settling).
@@ -203,6 +322,36 @@ impl FluidWorld {
     /// Largest acceleration magnitude from the last force pass.
     pub fn max_accel(&self) -> Real {
         self.fluid.a.par_iter().map(|a| a.norm()).reduce(|| 0.0, Real::max)
+    }
+
+    /// Largest speed after a step of `dt` with the current accelerations.
+    pub fn max_speed_after(&self, dt: Real) -> Real {
+        let f = &self.fluid;
+        f.v.par_iter().zip(&f.a).map(|(v, a)| (v + a * dt).norm()).reduce(|| 0.0, Real::max)
+    }
+
+    /// Index of a particle with a non-finite acceleration, if any.
+    pub fn first_non_finite_accel(&self) -> Option<usize> {
+        self.fluid.a.par_iter().position_first(|a| !a.iter().all(|c| c.is_finite()))
+    }
+
+    /// Largest compression rho / rho0 - 1 (NaN if any density is NaN) and the density
+    /// that has it. Densities below rest are the free surface's kernel deficit, not an
+    /// error.
+    pub fn max_compression(&self) -> (f64, f64) {
+        let rho0 = self.params.rho0 as f64;
+        self.fluid.rho.par_iter().map(|&r| (r as f64 / rho0 - 1.0, r as f64)).reduce(
+            || (0.0, rho0),
+            |a, b| {
+                if a.0.is_nan() {
+                    a
+                } else if b.0.is_nan() || b.0 > a.0 {
+                    b
+                } else {
+                    a
+                }
+            },
+        )
     }
 
     /// Index of a particle with a non-finite position, velocity or density, if any.

@@ -44,8 +44,9 @@ pub struct NeighbourLists {
 
 impl NeighbourLists {
     /// Rebuilds the lists: every fluid particle closer than `h` (other than itself) and
-    /// every boundary particle closer than `h`.
-    pub fn build(&mut self, x: &[Vec3], grid: &Grid, bx: &[Vec3], bgrid: &Grid, h: f32) {
+    /// every boundary particle closer than `h`, for the particles `active` marks (all
+    /// when `None`); the others get empty lists.
+    pub fn build(&mut self, x: &[Vec3], grid: &Grid, bx: &[Vec3], bgrid: &Grid, h: f32, active: Option<&[bool]>) {
         let h2 = h * h;
         let nblocks = x.len().div_ceil(BLOCK);
         self.blocks.resize_with(nblocks, NeighbourBlock::default);
@@ -59,6 +60,11 @@ impl NeighbourLists {
             blk.fluid_off.push(0);
             blk.bnd_off.push(0);
             for i in start..end {
+                if active.is_some_and(|a| !a[i]) {
+                    blk.fluid_off.push(blk.fluid.len() as u32);
+                    blk.bnd_off.push(blk.bnd.len() as u32);
+                    continue;
+                }
                 let xi = x[i];
                 grid.for_each_range(&xi, |r| {
                     for j in r {

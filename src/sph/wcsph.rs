@@ -68,24 +68,27 @@ impl WcsphParams {
     }
 }
 
-/// Densities and pressures of every fluid particle from the current neighbour lists.
+/// Densities and pressures of every fluid particle from the current neighbour lists;
+/// under individual steps, inactive particles extrapolate theirs: rho += dt drho/dt.
 pub fn compute_densities(w: &mut FluidWorld) {
     let k = w.kernel;
     let prm = w.params;
     let m = prm.mass;
-    let x = &w.fluid.x;
+    let f = &mut w.fluid;
+    let (x, steps) = (&f.x, &f.steps);
     let bx = &w.boundary.x;
     let psi = &w.boundary.psi;
     let self_rho = m * k.w_zero();
-    w.fluid
-        .rho
-        .par_chunks_mut(BLOCK)
-        .zip(w.fluid.p.par_chunks_mut(BLOCK))
-        .zip(w.lists.blocks.par_iter())
-        .enumerate()
-        .for_each(|(b, ((rho, p), blk))| {
+    f.rho.par_chunks_mut(BLOCK).zip(f.p.par_chunks_mut(BLOCK)).zip(w.lists.blocks.par_iter()).enumerate().for_each(
+        |(b, ((rho, p), blk))| {
             for l in 0..rho.len() {
-                let xi = x[b * BLOCK + l];
+                let i = b * BLOCK + l;
+                if let Some(st) = steps.as_ref().filter(|st| !st.active[i]) {
+                    rho[l] += st.last_dt * st.drho[i];
+                    p[l] = prm.pressure(rho[l]);
+                    continue;
+                }
+                let xi = x[i];
                 let mut sf = 0.0f32;
                 for &j in blk.fluid_of(l) {
                     sf += k.w((xi - x[j as usize]).norm());
@@ -98,7 +101,8 @@ pub fn compute_densities(w: &mut FluidWorld) {
                 rho[l] = r;
                 p[l] = prm.pressure(r);
             }
-        });
+        },
+    );
 }
 
 /// Accelerations of every fluid particle: gravity, pressure, viscosity, boundary
@@ -106,6 +110,11 @@ pub fn compute_densities(w: &mut FluidWorld) {
 /// k (Akinci 2012 eq. 14), are summed per body into force and torque about the body's
 /// centre of mass, block by block in a fixed order so the sums do not depend on the
 /// thread count.
+///
+/// Under individual steps only active particles are computed (the others keep their
+/// acceleration), and each also gets its density rate from the continuity equation,
+/// drho_i/dt = sum_j m (v_i - v_j) . grad W_ij + sum_k Psi_k (v_i - v_k) . grad W_ik,
+/// by which it extrapolates its density while inactive.
 pub fn compute_accelerations(w: &mut FluidWorld) {
     let k = w.kernel;
     let prm = w.params;
@@ -115,65 +124,87 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
     let c = prm.sound_speed;
     let nb = w.body_com.len();
     let coms = &w.body_com;
-    let (x, v, rho, p) = (&w.fluid.x, &w.fluid.v, &w.fluid.rho, &w.fluid.p);
+    let f = &mut w.fluid;
+    let (x, v, rho, p) = (&f.x, &f.v, &f.rho, &f.p);
     let (bx, bv, psi, bbody) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi, &w.boundary.body);
-    let per_block: Vec<Vec<[V64; 2]>> = w
-        .fluid
-        .a
-        .par_chunks_mut(BLOCK)
-        .zip(w.lists.blocks.par_iter())
-        .enumerate()
-        .map(|(b, (acc, blk))| {
-            let mut forces = vec![[V64::zeros(); 2]; nb];
-            for l in 0..acc.len() {
-                let i = b * BLOCK + l;
-                let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-                let p_raw = p[i];
-                let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
-                let mut a = Vec3::zeros();
-                for &j in blk.fluid_of(l) {
-                    let j = j as usize;
-                    let d = xi - x[j];
-                    let r2 = d.norm_squared();
-                    let r = r2.sqrt();
-                    let rhoj = rho[j];
-                    let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
-                    let vd = (vi - v[j]).dot(&d);
-                    if vd < 0.0 {
-                        let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
-                        s += -nu * vd / (r2 + eps);
+    // Density rates only where individual steps need them.
+    let (active, mut drho_chunks): (Option<&[bool]>, Vec<Option<&mut [f32]>>) = match f.steps.as_mut() {
+        Some(st) => (Some(&st.active[..]), st.drho.chunks_mut(BLOCK).map(Some).collect()),
+        None => (None, Vec::new()),
+    };
+    drho_chunks.resize_with(f.a.len().div_ceil(BLOCK), || None);
+    let per_block: Vec<Vec<[V64; 2]>> =
+        f.a.par_chunks_mut(BLOCK)
+            .zip(w.lists.blocks.par_iter())
+            .zip(drho_chunks.into_par_iter())
+            .enumerate()
+            .map(|(b, ((acc, blk), mut drho))| {
+                let mut forces = vec![[V64::zeros(); 2]; nb];
+                for l in 0..acc.len() {
+                    let i = b * BLOCK + l;
+                    if active.is_some_and(|a| !a[i]) {
+                        continue;
                     }
-                    a -= k.grad(d, r) * (m * s);
+                    let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+                    let mut div = 0.0f32;
+                    let p_raw = p[i];
+                    let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
+                    let mut a = Vec3::zeros();
+                    for &j in blk.fluid_of(l) {
+                        let j = j as usize;
+                        let d = xi - x[j];
+                        let r2 = d.norm_squared();
+                        let r = r2.sqrt();
+                        let rhoj = rho[j];
+                        let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
+                        let vd = (vi - v[j]).dot(&d);
+                        if vd < 0.0 {
+                            let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
+                            s += -nu * vd / (r2 + eps);
+                        }
+                        let g = k.grad(d, r);
+                        if drho.is_some() {
+                            div += (vi - v[j]).dot(&g);
+                        }
+                        a -= g * (m * s);
+                    }
+                    div *= m;
+                    let kappa_p =
+                        if p_raw >= 0.0 { 2.0 * p_raw / (rhoi * rhoi) } else { prm.adhesion * p_raw / (rhoi * rhoi) };
+                    let nu_b = prm.friction * h * c / (2.0 * rhoi);
+                    for &kk in blk.bnd_of(l) {
+                        let kk = kk as usize;
+                        let d = xi - bx[kk];
+                        let r2 = d.norm_squared();
+                        let r = r2.sqrt();
+                        let mut s = kappa_p;
+                        let vd = (vi - bv[kk]).dot(&d);
+                        if vd < 0.0 {
+                            s += -nu_b * vd / (r2 + eps);
+                        }
+                        let g = k.grad(d, r);
+                        if drho.is_some() {
+                            div += psi[kk] * (vi - bv[kk]).dot(&g);
+                        }
+                        let a_ik = g * (-psi[kk] * s);
+                        a += a_ik;
+                        let body = bbody[kk];
+                        if body != STATIC {
+                            let f = a_ik.map(|c| c as f64) * -(m as f64);
+                            let arm = (bx[kk] - coms[body as usize]).map(|c| c as f64);
+                            let e = &mut forces[body as usize];
+                            e[0] += f;
+                            e[1] += arm.cross(&f);
+                        }
+                    }
+                    acc[l] = a + prm.gravity;
+                    if let Some(d) = drho.as_deref_mut() {
+                        d[l] = div;
+                    }
                 }
-                let kappa_p =
-                    if p_raw >= 0.0 { 2.0 * p_raw / (rhoi * rhoi) } else { prm.adhesion * p_raw / (rhoi * rhoi) };
-                let nu_b = prm.friction * h * c / (2.0 * rhoi);
-                for &kk in blk.bnd_of(l) {
-                    let kk = kk as usize;
-                    let d = xi - bx[kk];
-                    let r2 = d.norm_squared();
-                    let r = r2.sqrt();
-                    let mut s = kappa_p;
-                    let vd = (vi - bv[kk]).dot(&d);
-                    if vd < 0.0 {
-                        s += -nu_b * vd / (r2 + eps);
-                    }
-                    let a_ik = k.grad(d, r) * (-psi[kk] * s);
-                    a += a_ik;
-                    let body = bbody[kk];
-                    if body != STATIC {
-                        let f = a_ik.map(|c| c as f64) * -(m as f64);
-                        let arm = (bx[kk] - coms[body as usize]).map(|c| c as f64);
-                        let e = &mut forces[body as usize];
-                        e[0] += f;
-                        e[1] += arm.cross(&f);
-                    }
-                }
-                acc[l] = a + prm.gravity;
-            }
-            forces
-        })
-        .collect();
+                forces
+            })
+            .collect();
     let mut total = vec![[V64::zeros(); 2]; nb];
     for blk in per_block {
         for (t, f) in total.iter_mut().zip(blk) {

@@ -1,10 +1,16 @@
-//! Choosing the step size: constant, or globally adaptive under the CFL conditions
-//! (METHOD.md section 5). Room is left for individual per-particle steps.
+//! Choosing the step size (METHOD.md section 5): constant, globally adaptive under the
+//! CFL conditions, or individual per-particle steps (the paper's Algorithm 3).
 //!
-//! Global CFL: dt = min(lambda_v h / v_max, lambda_f sqrt(h / a_max),
-//! lambda_c h / (c_s + v_max)), clamped to [dt_min, dt_max]. The first two are the
-//! paper's; the third is the acoustic limit that WCSPH needs (Monaghan 1992), since
-//! pressure waves travel at c_s whatever the flow does.
+//! CFL: dt = min(lambda_v h / v_max, lambda_f sqrt(h / a_max), lambda_c h / (c_s + v_max)),
+//! clamped to [dt_min, dt_max]. The first two are the paper's; the third is the acoustic
+//! limit that WCSPH needs (Monaghan 1992), since pressure waves travel at c_s whatever the
+//! flow does. `lambda_c = inf` drops it, as the paper does (measured in `bench stepping`).
+//!
+//! Individual steps apply the same conditions per particle: particle j's own condition
+//! `cond_j` uses |v_j| and |a_j|; particle i's step dt_i is the smallest condition in its
+//! neighbourhood; the system step is min_i dt_i, which is the global formula on the
+//! largest speed and acceleration, so both modes take the same system step for the same
+//! lambdas.
 
 /// Which condition set the step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -35,36 +41,124 @@ impl DtLimit {
     }
 }
 
+/// CFL numbers and bounds of an adaptive step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cfl {
+    pub lambda_v: f64,
+    pub lambda_f: f64,
+    /// Acoustic CFL number; infinite drops the acoustic limit.
+    pub lambda_c: f64,
+    pub dt_min: f64,
+    pub dt_max: f64,
+}
+
+impl Cfl {
+    /// The paper's numbers for global steps of WCSPH, with the acoustic limit.
+    pub const GLOBAL: Cfl = Cfl { lambda_v: 0.1, lambda_f: 0.05, lambda_c: 0.2, dt_min: 1e-7, dt_max: 1e-2 };
+    /// The paper's numbers for individual steps (half the global ones).
+    pub const INDIVIDUAL: Cfl = Cfl { lambda_v: 0.05, lambda_f: 0.025, lambda_c: 0.2, dt_min: 1e-7, dt_max: 1e-2 };
+
+    /// The step for support radius `h`, sound speed `c`, speed `v` and acceleration
+    /// `a`, with the condition that set it (before the dt_min clamp).
+    pub fn limit(&self, h: f64, c: f64, v: f64, a: f64) -> (f64, DtLimit) {
+        let candidates = [
+            (if v > 0.0 { self.lambda_v * h / v } else { f64::INFINITY }, DtLimit::Velocity),
+            (if a > 0.0 { self.lambda_f * (h / a).sqrt() } else { f64::INFINITY }, DtLimit::Force),
+            (self.lambda_c * h / (c + v), DtLimit::Acoustic),
+            (self.dt_max, DtLimit::DtMax),
+        ];
+        candidates.into_iter().fold((f64::INFINITY, DtLimit::DtMax), |best, c| if c.0 < best.0 { c } else { best })
+    }
+
+    /// [`Cfl::limit`] clamped to dt_min.
+    pub fn next_dt(&self, h: f64, c: f64, v_max: f64, a_max: f64) -> (f64, DtLimit) {
+        let (dt, limit) = self.limit(h, c, v_max, a_max);
+        if dt < self.dt_min {
+            (self.dt_min, DtLimit::DtMin)
+        } else {
+            (dt, limit)
+        }
+    }
+
+    /// One particle's own condition in single precision (the individual-step pass),
+    /// with the constants of [`Cfl::limit`] pre-multiplied: see [`ParticleCfl`].
+    pub fn per_particle(&self, h: f64, c: f64) -> ParticleCfl {
+        ParticleCfl {
+            vel: (self.lambda_v * h) as f32,
+            force: (self.lambda_f * h.sqrt()) as f32,
+            acoustic: (self.lambda_c * h) as f32,
+            c: c as f32,
+            dt_max: self.dt_max as f32,
+        }
+    }
+}
+
+/// The CFL conditions of one particle: min(vel / |v|, force / sqrt|a|,
+/// acoustic / (c + |v|), dt_max).
+#[derive(Debug, Clone, Copy)]
+pub struct ParticleCfl {
+    vel: f32,
+    force: f32,
+    acoustic: f32,
+    c: f32,
+    dt_max: f32,
+}
+
+impl ParticleCfl {
+    /// The condition for speed `v` and acceleration `a` (magnitudes).
+    #[inline(always)]
+    pub fn dt(&self, v: f32, a: f32) -> f32 {
+        let mut dt = self.dt_max.min(self.acoustic / (self.c + v));
+        if v > 0.0 {
+            dt = dt.min(self.vel / v);
+        }
+        if a > 0.0 {
+            dt = dt.min(self.force / a.sqrt());
+        }
+        dt
+    }
+}
+
 /// The step-size rule of a scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stepper {
-    Constant { dt: f64 },
-    GlobalCfl { lambda_v: f64, lambda_f: f64, lambda_c: f64, dt_min: f64, dt_max: f64 },
+    Constant {
+        dt: f64,
+    },
+    GlobalCfl(Cfl),
+    /// Per-particle steps (Algorithm 3); the system step follows the CFL numbers.
+    Individual(Cfl),
 }
 
 impl Stepper {
-    /// The next step size for support radius `h`, sound speed `c`, and the fluid's
-    /// largest speed and acceleration, with the condition that set it.
+    /// The next (system) step size for support radius `h`, sound speed `c`, and the
+    /// fluid's largest speed and acceleration, with the condition that set it.
     pub fn next_dt(&self, h: f64, c: f64, v_max: f64, a_max: f64) -> (f64, DtLimit) {
-        match *self {
-            Stepper::Constant { dt } => (dt, DtLimit::Constant),
-            Stepper::GlobalCfl { lambda_v, lambda_f, lambda_c, dt_min, dt_max } => {
-                let candidates = [
-                    (if v_max > 0.0 { lambda_v * h / v_max } else { f64::INFINITY }, DtLimit::Velocity),
-                    (if a_max > 0.0 { lambda_f * (h / a_max).sqrt() } else { f64::INFINITY }, DtLimit::Force),
-                    (lambda_c * h / (c + v_max), DtLimit::Acoustic),
-                    (dt_max, DtLimit::DtMax),
-                ];
-                let (dt, limit) =
-                    candidates
-                        .into_iter()
-                        .fold((f64::INFINITY, DtLimit::DtMax), |best, c| if c.0 < best.0 { c } else { best });
-                if dt < dt_min {
-                    (dt_min, DtLimit::DtMin)
-                } else {
-                    (dt, limit)
-                }
-            }
+        match self {
+            Stepper::Constant { dt } => (*dt, DtLimit::Constant),
+            Stepper::GlobalCfl(cfl) | Stepper::Individual(cfl) => cfl.next_dt(h, c, v_max, a_max),
+        }
+    }
+
+    /// Whether the step adapts (and so may be shortened when it would be unstable).
+    pub fn adapts(&self) -> bool {
+        !matches!(self, Stepper::Constant { .. })
+    }
+
+    /// The shortest step the rule allows.
+    pub fn dt_min(&self) -> f64 {
+        match self {
+            Stepper::Constant { dt } => *dt,
+            Stepper::GlobalCfl(cfl) | Stepper::Individual(cfl) => cfl.dt_min,
+        }
+    }
+
+    /// Name in reports and tables.
+    pub fn mode(&self) -> &'static str {
+        match self {
+            Stepper::Constant { .. } => "constant",
+            Stepper::GlobalCfl(_) => "global_cfl",
+            Stepper::Individual(_) => "individual",
         }
     }
 }
