@@ -92,6 +92,32 @@ enum BenchCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Constant, global-CFL and individual steps against a reference: error and run time
+    /// (table, JSON and SVG plot).
+    Stepping {
+        /// Folder for stepping.md, stepping.json and stepping.svg.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// Fraction of each scene's duration to simulate (1 = all of it).
+        #[arg(long, default_value_t = 1.0)]
+        duration_factor: f64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// The stress suite: heavy and light bodies, a shaken tank, a long rest, a step too
+    /// large (table and JSON); fails if a case misbehaves.
+    Stability {
+        /// Folder for stability.md and stability.json.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// 10,000 steps of the tank at rest instead of 100,000.
+        #[arg(long)]
+        quick: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// The paper's 2D sampling experiment (table and SVG plot) and the sphere timing.
     Sampling2d {
         /// Folder for sampling2d.svg and sampling2d.json.
@@ -162,6 +188,17 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, json } } => {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::speed(&sizes, steps, json.as_deref()))
+        }
+        Command::Bench { which: BenchCommand::Stepping { out, duration_factor, threads } } => {
+            if !(duration_factor > 0.0 && duration_factor <= 1.0) {
+                return Err(input_error(format!("--duration-factor must lie in (0, 1], got {duration_factor}")));
+            }
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::stepping::stepping(&out, duration_factor))
+        }
+        Command::Bench { which: BenchCommand::Stability { out, quick, threads } } => {
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::stability::stability(&out, quick))
         }
         Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
             let pool = thread_pool(threads)?;

@@ -12,7 +12,7 @@ const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e
 
 /// A line chart with axes, ticks, labels and a legend, as SVG text.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
-    let (w, h, ml, mr, mt, mb) = (800.0, 440.0, 70.0, 260.0, 40.0, 50.0);
+    let (w, h, ml, mr, mt, mb) = (900.0, 440.0, 70.0, 330.0, 40.0, 50.0);
     let all = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, f64::NEG_INFINITY);
     for &(x, y) in all {
@@ -69,6 +69,9 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
         let c = COLOURS[i % COLOURS.len()];
         let pts: Vec<String> = ser.points.iter().map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y))).collect();
         let _ = writeln!(s, r#"<polyline fill="none" stroke="{c}" stroke-width="2" points="{}"/>"#, pts.join(" "));
+        for &(x, y) in &ser.points {
+            let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="3.5" fill="{c}"/>"#, sx(x), sy(y));
+        }
         let ly = mt + 16.0 + 20.0 * i as f64;
         let _ = writeln!(
             s,

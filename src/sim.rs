@@ -106,12 +106,12 @@ impl Default for DtStats {
 }
 
 /// Largest compression rho / rho0 - 1 a run may reach before it is stopped as blown
-/// up. WCSPH is tuned (c_s about 10 v_max) for errors near 1 %, and Tait's
-/// pressure at 30 % compression is 5.3 B, about 250 times the hydrostatic pressure of
-/// a metre of water at c_s = 30 m/s: past that the run is no longer water, and the
-/// error only grows (measured: the stable stress cases stay below 12 %, see
-/// `fluidrig bench stability`).
-pub const DENSITY_RUNAWAY: f64 = 0.3;
+/// up: density doubled. WCSPH is tuned (c_s about 10 v_max) for errors near 1 %, and
+/// Tait's pressure at twice the rest density is 127 B, hundreds of times any pressure
+/// the flow makes; past that the run no longer models water. Violent events that
+/// recover stay well below: a 5000 kg/m^3 cube at 10 m/s crushing water against the
+/// floor peaked at 41 % (`fluidrig bench stability`).
+pub const DENSITY_RUNAWAY: f64 = 1.0;
 
 /// A running scene.
 pub struct Simulation {
@@ -220,6 +220,7 @@ impl Simulation {
             world.enable_individual_steps();
         }
         if let Some(c) = &coupling {
+            world.body_moves = c.bodies.iter().map(|b| b.dynamic).collect();
             c.update_boundary(&mut world);
         }
 

@@ -268,6 +268,13 @@ impl Coupling {
         self.rigid.step(dt as f32, &forces);
     }
 
+    /// Kinetic energy (J), mass (kg) and centre of mass of body `i`.
+    pub fn energy_parts(&self, i: usize) -> (f64, f64, nalgebra::Vector3<f64>) {
+        let rb = self.rigid.body(i);
+        let c = rb.center_of_mass();
+        (rb.kinetic_energy() as f64, rb.mass() as f64, nalgebra::Vector3::new(c.x as f64, c.y as f64, c.z as f64))
+    }
+
     /// Pose and velocities of body `i` (no submerged fraction: see the probe).
     pub fn state(&self, i: usize) -> BodyState {
         let rb = self.rigid.body(i);

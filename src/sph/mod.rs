@@ -122,6 +122,9 @@ pub struct FluidWorld {
     pub body_com: Vec<Vec3>,
     /// Force and torque of the fluid on each body from the last force pass (f64 sums).
     pub body_forces: Vec<[nalgebra::Vector3<f64>; 2]>,
+    /// Whether each body moves (its force sums must then be complete every step; a
+    /// body not listed counts as moving).
+    pub body_moves: Vec<bool>,
     pub grid: Grid,
     pub lists: NeighbourLists,
     /// Particles outside `domain_min..domain_max` are removed and counted here.
@@ -173,6 +176,7 @@ impl FluidWorld {
             boundary: sorted,
             body_com: vec![Vec3::zeros(); bodies],
             body_forces: vec![[nalgebra::Vector3::zeros(); 2]; bodies],
+            body_moves: vec![true; bodies],
             grid,
             lists: NeighbourLists::default(),
             domain_min,
@@ -210,7 +214,7 @@ impl FluidWorld {
     /// particles must be sorted). Particle j's own condition is `cond(|v_j|, |a_j|)`;
     /// particle i's step dt_i is the smallest condition within the 3 x 3 x 3 coarse
     /// cells (h wide) around it, a superset of its neighbours, and 0 near a moving
-    /// body's boundary particles, whose force sums need every fluid neighbour's
+    /// body's boundary particles (`body_moves`), whose force sums need every fluid neighbour's
     /// current terms. As in the paper, i is active once dt_i has passed since its last
     /// force pass (t_last + dt_i <= t), so its step is between dt_i and dt_i plus one
     /// system step; the individual CFL numbers are half the global ones for that.
@@ -226,7 +230,7 @@ impl FluidWorld {
             (0..n).into_par_iter().map(|i| cond(v[i].norm(), a[i].norm())).collect_into_vec(&mut st.cond);
             self.grid.coarse_min(&st.cond, &mut st.coarse);
             for (x, &b) in self.boundary.x.iter().zip(&self.boundary.body) {
-                if b != boundary_akinci2012::STATIC {
+                if b != boundary_akinci2012::STATIC && self.body_moves.get(b as usize).is_none_or(|&m| m) {
                     st.coarse[self.grid.coarse_of(x)] = 0.0;
                 }
             }

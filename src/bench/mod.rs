@@ -1,6 +1,9 @@
 //! `fluidrig bench ...`: timings and their context, printed as tables and JSON.
 //! Nothing here is asserted; tests check physics, benchmarks report cost.
 
+pub mod stability;
+pub mod stepping;
+
 use crate::scene::Scene;
 use crate::sim::{Phase, Simulation};
 use anyhow::Context;
@@ -10,7 +13,7 @@ use std::time::Instant;
 
 /// The 3D dam break the speed benchmark scales: Koshizuka and Oka's column (L = 0.146 m,
 /// 2L high, tank 4L) with a depth of L/4.
-pub const SPEED_SCENE: &str = include_str!("../config/scenes/dam_break_koshizuka_oka_fine.yaml");
+pub const SPEED_SCENE: &str = include_str!("../../config/scenes/dam_break_koshizuka_oka_fine.yaml");
 
 /// One size of the speed benchmark.
 #[derive(Debug, Clone, Serialize)]
