@@ -6,8 +6,8 @@
 //! same particles, use the same kernel support (4 r) and the same wall particles
 //! (fluidrig's Poisson-disk sampled tank, given to salva as its boundary). Every 10 ms
 //! of simulated time both states are measured the same way, outside the timings: the
-//! density of each particle by fluidrig's summation (fluid and Akinci wall terms), and
-//! the surge front. Reported: cost per particle-step (fluidrig's steps; salva's
+//! density of each particle by fluidrig's summation (fluid and Akinci wall terms, each
+//! solver's particle mass), and the surge front. Reported: cost per particle-step (fluidrig's steps; salva's
 //! substeps and its 5 ms frames), wall time per simulated second, mean |rho/rho0 - 1|
 //! and mean compression, and the front's RMS relative error against the experiment.
 //! Timings are not asserted anywhere.
@@ -15,8 +15,10 @@
 use fluidrig::bench::{radius_for, SPEED_SCENE};
 use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
-use fluidrig::sph::{FluidWorld, Vec3};
+use fluidrig::time::{Cfl, Stepper};
+use fluidrig::sph::{FluidWorld, Vec3, WcsphParams};
 use salva3d::object::{Boundary, Fluid};
+use salva3d::kernel::CubicSplineKernel;
 use salva3d::solver::DFSPHSolver;
 use salva3d::LiquidWorld;
 use serde::Serialize;
@@ -78,12 +80,12 @@ fn front_error(samples: &[(f64, f64)]) -> f64 {
 }
 
 /// Measures positions the same way for both solvers: fluidrig's density summation
-/// with the same walls, and the surge front. Returns (mean |error|, mean compression,
-/// front - x0).
-fn measure(template: &FluidWorld, x: Vec<Vec3>, x0: f64, spacing: f32) -> (f64, f64, f64) {
+/// with the same walls, each solver's own particle mass, and the surge front. Returns
+/// (mean |error|, mean compression, front - x0).
+fn measure(template: &FluidWorld, mass: f32, x: Vec<Vec3>, x0: f64, spacing: f32) -> (f64, f64, f64) {
     let v = vec![Vec3::zeros(); x.len()];
     let w = FluidWorld::new(
-        template.params,
+        WcsphParams { mass, ..template.params },
         x,
         v,
         template.boundary_source.clone(),
@@ -113,47 +115,67 @@ fn main() -> anyhow::Result<()> {
     let duration = scene.duration;
     let gravity = Vec3::new(scene.gravity[0] as f32, scene.gravity[1] as f32, scene.gravity[2] as f32);
 
-    // fluidrig.
-    let mut sim = Simulation::new(&scene)?;
-    let template = sim.world.clone();
-    let n = sim.world.fluid.len();
+    let template = Simulation::new(&scene)?.world;
+    let n = template.fluid.len();
     println!(
         "3D Koshizuka & Oka dam break, {n} fluid particles (r = {r:.5} m, h = 4 r), {} wall particles, \
          {duration} s simulated, {threads} threads",
         template.boundary.len()
     );
-    let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
-    let mut wall = 0.0;
-    let mut next = 0.0;
-    while duration - sim.t > 1e-9 {
-        if sim.t + 1e-12 >= next {
-            let (d, c, f) = measure(&template, sim.world.fluid.x.clone(), x0, spacing);
-            dens.push(d);
-            comp.push(c);
-            front.push((sim.t, f));
-            next += SAMPLE_EVERY;
-        }
-        let t0 = Instant::now();
-        sim.step(duration - sim.t)?;
-        wall += t0.elapsed().as_secs_f64();
-    }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let ours = Side {
-        solver: "fluidrig WCSPH (global CFL)",
-        fluid_particles: n,
-        steps: sim.steps,
-        wall_s: wall,
-        us_per_particle_step: wall * 1e6 / (sim.steps as f64 * n as f64),
-        us_per_particle_frame: None,
-        wall_s_per_simulated_s: wall / duration,
-        mean_density_error: mean(&dens),
-        mean_compression: mean(&comp),
-        front_rms_vs_experiment: front_error(&front),
-    };
+    // fluidrig as shipped, then with the paper's CFL rule (no acoustic limit), then
+    // also with half the speed of sound: WCSPH trades density error for step size.
+    let c_auto = scene.solver.speed_of_sound;
+    let g = Cfl { dt_max: 1e-3, ..Cfl::GLOBAL };
+    let no_acoustic = Cfl { lambda_c: f64::INFINITY, ..g };
+    let variants = [
+        ("fluidrig WCSPH, global CFL", c_auto, g),
+        ("fluidrig, no acoustic limit", c_auto, no_acoustic),
+        ("fluidrig, c_s / 2, no acoustic", 0.5 * c_auto, no_acoustic),
+        ("fluidrig, CFL x2, no acoustic", c_auto, Cfl { lambda_v: 0.2, lambda_f: 0.1, ..no_acoustic }),
+    ];
+    let mut sides = Vec::new();
+    for (label, c, cfl) in variants {
+        let mut sc = scene.clone();
+        sc.solver.speed_of_sound = c;
+        sc.time_stepping = Stepper::GlobalCfl(cfl);
+        let mut sim = Simulation::new(&sc)?;
+        let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut wall, mut next) = (0.0, 0.0);
+        while duration - sim.t > 1e-9 {
+            if sim.t + 1e-12 >= next {
+                let (d, c, f) = measure(&template, template.params.mass, sim.world.fluid.x.clone(), x0, spacing);
+                dens.push(d);
+                comp.push(c);
+                front.push((sim.t, f));
+                next += SAMPLE_EVERY;
+            }
+            let t0 = Instant::now();
+            sim.step(duration - sim.t)?;
+            wall += t0.elapsed().as_secs_f64();
+        }
+        sides.push(Side {
+            solver: label,
+            fluid_particles: n,
+            steps: sim.steps,
+            wall_s: wall,
+            us_per_particle_step: wall * 1e6 / (sim.steps as f64 * n as f64),
+            us_per_particle_frame: None,
+            wall_s_per_simulated_s: wall / duration,
+            mean_density_error: mean(&dens),
+            mean_compression: mean(&comp),
+            front_rms_vs_experiment: front_error(&front),
+        });
+    }
 
     // salva3d, from the same particles and walls.
     let walls: Vec<Vec3> = template.boundary_source.x.clone();
-    let mut liquid = LiquidWorld::new(DFSPHSolver::new(), r as f32, 2.0, 1.0);
+    let solver: DFSPHSolver<CubicSplineKernel, CubicSplineKernel> = DFSPHSolver::new();
+    let mut liquid = LiquidWorld::new(solver, r as f32, 2.0, 1.0);
+    // salva (like SPlisHSPlasH) gives a particle the volume 0.8 (2 r)^3, so its rest
+    // state is denser than a lattice of spacing 2 r: its densities are measured with
+    // its own particle mass.
+    let salva_mass = 0.8 * template.params.mass;
     liquid.add_fluid(Fluid::new(template.fluid.x.clone(), r as f32, 1000.0, Default::default()));
     liquid.add_boundary(Boundary::new(walls, Default::default()));
     let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
@@ -162,7 +184,7 @@ fn main() -> anyhow::Result<()> {
     while duration - t > 1e-9 {
         if t + 1e-12 >= next {
             let x = liquid.fluids().iter().next().map(|(_, f)| f.positions.clone()).unwrap_or_default();
-            let (d, c, f) = measure(&template, x, x0, spacing);
+            let (d, c, f) = measure(&template, salva_mass, x, x0, spacing);
             dens.push(d);
             comp.push(c);
             front.push((t, f));
@@ -189,13 +211,14 @@ fn main() -> anyhow::Result<()> {
         front_rms_vs_experiment: front_error(&front),
     };
 
+    sides.push(salva);
     println!(
-        "{:<30} {:>8} {:>9} {:>12} {:>13} {:>14} {:>12} {:>12} {:>10}",
+        "{:<32} {:>7} {:>8} {:>10} {:>11} {:>12} {:>10} {:>10} {:>9}",
         "solver", "steps", "wall s", "us/p-step", "us/p-frame", "wall s/sim s", "mean |err|", "mean compr", "front RMS"
     );
-    for s in [&ours, &salva] {
+    for s in &sides {
         println!(
-            "{:<30} {:>8} {:>9.2} {:>12.3} {:>13} {:>14.1} {:>11.2}% {:>11.2}% {:>9.1}%",
+            "{:<32} {:>7} {:>8.2} {:>10.3} {:>11} {:>12.1} {:>9.2}% {:>9.2}% {:>8.1}%",
             s.solver,
             s.steps,
             s.wall_s,
@@ -207,15 +230,19 @@ fn main() -> anyhow::Result<()> {
             100.0 * s.front_rms_vs_experiment
         );
     }
-    println!(
-        "ratios (salva / fluidrig): cost per particle-step {:.1}x (per salva frame {:.1}x), time per simulated second {:.2}x",
-        salva.us_per_particle_step / ours.us_per_particle_step,
-        salva.us_per_particle_frame.unwrap_or(f64::NAN) / ours.us_per_particle_step,
-        salva.wall_s_per_simulated_s / ours.wall_s_per_simulated_s
-    );
+    let salva = sides.last().expect("salva ran");
+    for ours in &sides[..sides.len() - 1] {
+        println!(
+            "salva / {}: cost per particle-step {:.1}x, wall time per simulated second {:.2}x, mean compression {:.1}x",
+            ours.solver,
+            salva.us_per_particle_step / ours.us_per_particle_step,
+            salva.wall_s_per_simulated_s / ours.wall_s_per_simulated_s,
+            salva.mean_compression / ours.mean_compression
+        );
+    }
     let out = std::path::Path::new("bench_out");
     std::fs::create_dir_all(out)?;
-    std::fs::write(out.join("salva_side_by_side.json"), serde_json::to_string_pretty(&[&ours, &salva])?)?;
+    std::fs::write(out.join("salva_side_by_side.json"), serde_json::to_string_pretty(&sides)?)?;
     println!("data: bench_out/salva_side_by_side.json");
     Ok(())
 }

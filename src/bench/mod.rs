@@ -31,7 +31,7 @@ pub struct SpeedRow {
 }
 
 /// Radius that gives about `target` fluid particles in `scene` (count goes as r^-3).
-fn radius_for(scene: &Scene, target: usize) -> f64 {
+pub fn radius_for(scene: &Scene, target: usize) -> f64 {
     let mut s = scene.clone();
     for _ in 0..4 {
         let n = s.fluid_particle_count().max(1) as f64;
