@@ -15,10 +15,10 @@
 use fluidrig::bench::{radius_for, SPEED_SCENE};
 use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
-use fluidrig::time::{Cfl, Stepper};
 use fluidrig::sph::{FluidWorld, Vec3, WcsphParams};
-use salva3d::object::{Boundary, Fluid};
+use fluidrig::time::{Cfl, Stepper};
 use salva3d::kernel::CubicSplineKernel;
+use salva3d::object::{Boundary, Fluid};
 use salva3d::solver::DFSPHSolver;
 use salva3d::LiquidWorld;
 use serde::Serialize;
@@ -103,7 +103,8 @@ fn arg(args: &[String], name: &str) -> Option<usize> {
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let target = arg(&args, "--particles").unwrap_or(50_000);
-    let threads = arg(&args, "--threads").unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+    let threads =
+        arg(&args, "--threads").unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     rayon::ThreadPoolBuilder::new().num_threads(threads).build_global()?;
     let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
     let mut scene = base.clone();

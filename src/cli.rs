@@ -80,17 +80,17 @@ enum BenchCommand {
     /// Cost per fluid-particle step of the dam break at several particle counts.
     Speed {
         /// Target fluid particle counts.
-        #[arg(long, value_delimiter = ',', default_value = "20000,50000,100000")]
+        #[arg(long, value_delimiter = ',', default_value = "10000,30000,100000,300000,1000000")]
         sizes: Vec<usize>,
         /// Timed steps per size (after 10 warm-up steps).
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = 30)]
         steps: usize,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Where to write the results as JSON.
-        #[arg(long)]
-        json: Option<PathBuf>,
+        /// Worker thread counts to run each size with (default: 1 and all cores).
+        #[arg(long, value_delimiter = ',')]
+        threads: Option<Vec<usize>>,
+        /// Folder for speed.json and speed.svg.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
     },
     /// Constant, global-CFL and individual steps against a reference: error and run time
     /// (table, JSON and SVG plot).
@@ -185,9 +185,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             };
             crate::sample_tool::run(&input, radius, iterations, relaxation, out.as_deref(), report.as_deref())
         }
-        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, json } } => {
-            let pool = thread_pool(threads)?;
-            pool.install(|| bench::speed(&sizes, steps, json.as_deref()))
+        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, out } } => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let threads = threads.unwrap_or_else(|| if cores > 1 { vec![1, cores] } else { vec![1] });
+            if threads.contains(&0) || sizes.contains(&0) || steps == 0 {
+                return Err(input_error("--threads, --sizes and --steps must be at least 1"));
+            }
+            bench::speed(&sizes, steps, &threads, &out)
         }
         Command::Bench { which: BenchCommand::Stepping { out, duration_factor, threads } } => {
             if !(duration_factor > 0.0 && duration_factor <= 1.0) {

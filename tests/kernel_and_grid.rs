@@ -79,7 +79,7 @@ fn grid_lists(
     bgrid.sort(&bkeys, &mut border);
     let bsorted: Vec<Vec3> = border.iter().map(|&i| bx[i as usize]).collect();
     let mut lists = NeighbourLists::default();
-    lists.build(&sorted, &grid, &bsorted, &bgrid, h, None);
+    lists.build(&sorted, &grid, &bsorted, &bgrid, h, None, None);
     (sorted, lists, bsorted)
 }
 

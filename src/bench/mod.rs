@@ -15,7 +15,7 @@ use std::time::Instant;
 /// 2L high, tank 4L) with a depth of L/4.
 pub const SPEED_SCENE: &str = include_str!("../../config/scenes/dam_break_koshizuka_oka_fine.yaml");
 
-/// One size of the speed benchmark.
+/// One size and thread count of the speed benchmark.
 #[derive(Debug, Clone, Serialize)]
 pub struct SpeedRow {
     pub fluid_particles: usize,
@@ -24,8 +24,14 @@ pub struct SpeedRow {
     pub threads: usize,
     pub steps: usize,
     pub mean_fluid_neighbours: f64,
+    /// Microseconds per fluid-particle step, from the median step (robust to the
+    /// machine's hiccups); `mean_us_per_particle_step` from the total.
     pub us_per_particle_step: f64,
+    pub mean_us_per_particle_step: f64,
     pub ms_per_step: f64,
+    /// Peak resident memory of the process so far, per fluid particle (sizes run in
+    /// increasing order, so this is the peak of the largest size yet).
+    pub peak_rss_bytes_per_particle: Option<f64>,
     /// Share of the step time spent in each phase, in percent.
     pub phase_percent: Vec<(String, f64)>,
 }
@@ -40,64 +46,112 @@ pub fn radius_for(scene: &Scene, target: usize) -> f64 {
     s.solver.particle_radius
 }
 
-/// Runs the dam break at each size for `steps` steps after 10 warm-up steps and
-/// reports microseconds per fluid-particle step with the share of each phase.
-pub fn speed(sizes: &[usize], steps: usize, json: Option<&Path>) -> anyhow::Result<()> {
+/// Peak resident set size of this process (Linux `VmHWM`), bytes.
+pub fn peak_rss_bytes() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+/// Runs the dam break at each size (ascending) with each thread count for `steps`
+/// steps after 10 warm-up steps; prints a table of microseconds per fluid-particle
+/// step (median step), the share of each phase, the speedup of the most threads over
+/// one and the peak memory per particle; writes `DIR/speed.json` and `DIR/speed.svg`.
+pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], out_dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
-    let threads = rayon::current_num_threads();
-    let mut rows = Vec::new();
-    println!("dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {threads} threads, {steps} steps");
+    let mut sizes = sizes.to_vec();
+    sizes.sort_unstable();
+    let mut rows: Vec<SpeedRow> = Vec::new();
+    println!("dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {steps} timed steps per row");
     println!(
-        "{:>9} {:>9} {:>10} {:>7} {:>9} {:>10}  phases (% of step)",
-        "fluid", "boundary", "radius_m", "neigh", "ms/step", "us/p-step"
+        "{:>9} {:>9} {:>10} {:>7} {:>7} {:>9} {:>10} {:>9} {:>8}  phases (% of step)",
+        "fluid", "boundary", "radius_m", "threads", "neigh", "ms/step", "us/p-step", "speedup", "B/part"
     );
-    for &target in sizes {
+    for &target in &sizes {
         let mut scene = base.clone();
         scene.solver.particle_radius = radius_for(&base, target);
         scene.probes.clear();
-        let mut sim = Simulation::new(&scene)?;
-        for _ in 0..10 {
-            sim.step(f64::INFINITY)?;
+        for &nt in threads {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().context("worker threads")?;
+            let row = pool.install(|| -> anyhow::Result<SpeedRow> {
+                let mut sim = Simulation::new(&scene)?;
+                for _ in 0..10 {
+                    sim.step(f64::INFINITY)?;
+                }
+                sim.phase_times = Default::default();
+                let mut times = Vec::with_capacity(steps);
+                for _ in 0..steps {
+                    let t0 = Instant::now();
+                    sim.step(f64::INFINITY)?;
+                    times.push(t0.elapsed().as_secs_f64());
+                }
+                let n = sim.world.fluid.len();
+                let total: f64 = times.iter().sum();
+                times.sort_by(f64::total_cmp);
+                let median = times[times.len() / 2];
+                let phase_total = sim.phase_times.total().max(1e-12);
+                Ok(SpeedRow {
+                    fluid_particles: n,
+                    boundary_particles: sim.world.boundary.len(),
+                    particle_radius_m: scene.solver.particle_radius,
+                    threads: nt,
+                    steps,
+                    mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
+                    us_per_particle_step: median * 1e6 / n as f64,
+                    mean_us_per_particle_step: total * 1e6 / (steps as f64 * n as f64),
+                    ms_per_step: median * 1e3,
+                    peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / n as f64),
+                    phase_percent: Phase::ALL
+                        .iter()
+                        .map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / phase_total))
+                        .collect(),
+                })
+            })?;
+            let one = rows.iter().find(|r| r.fluid_particles == row.fluid_particles && r.threads == 1);
+            let speedup =
+                one.map_or("-".to_string(), |o| format!("{:.2}x", o.us_per_particle_step / row.us_per_particle_step));
+            let phases: Vec<String> =
+                row.phase_percent.iter().filter(|(_, v)| *v >= 0.5).map(|(k, v)| format!("{k} {v:.0}")).collect();
+            println!(
+                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>9} {:>8.0}  {}",
+                row.fluid_particles,
+                row.boundary_particles,
+                row.particle_radius_m,
+                row.threads,
+                row.mean_fluid_neighbours,
+                row.ms_per_step,
+                row.us_per_particle_step,
+                speedup,
+                row.peak_rss_bytes_per_particle.unwrap_or(f64::NAN),
+                phases.join(", ")
+            );
+            rows.push(row);
         }
-        sim.phase_times = Default::default();
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            sim.step(f64::INFINITY)?;
-        }
-        let wall = t0.elapsed().as_secs_f64();
-        let n = sim.world.fluid.len();
-        let total = sim.phase_times.total().max(1e-12);
-        let phase_percent: Vec<(String, f64)> =
-            Phase::ALL.iter().map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / total)).collect();
-        let row = SpeedRow {
-            fluid_particles: n,
-            boundary_particles: sim.world.boundary.len(),
-            particle_radius_m: scene.solver.particle_radius,
-            threads,
-            steps,
-            mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
-            us_per_particle_step: wall * 1e6 / (steps as f64 * n as f64),
-            ms_per_step: wall * 1e3 / steps as f64,
-            phase_percent,
-        };
-        let phases: Vec<String> =
-            row.phase_percent.iter().filter(|(_, v)| *v >= 0.5).map(|(k, v)| format!("{k} {v:.0}")).collect();
-        println!(
-            "{:>9} {:>9} {:>10.5} {:>7.1} {:>9.2} {:>10.3}  {}",
-            row.fluid_particles,
-            row.boundary_particles,
-            row.particle_radius_m,
-            row.mean_fluid_neighbours,
-            row.ms_per_step,
-            row.us_per_particle_step,
-            phases.join(", ")
-        );
-        rows.push(row);
     }
-    if let Some(p) = json {
-        std::fs::write(p, serde_json::to_string_pretty(&rows)?).with_context(|| format!("writing {}", p.display()))?;
-        println!("results written to {}", p.display());
-    }
+    let series: Vec<(String, Vec<(f64, f64)>)> = threads
+        .iter()
+        .map(|&nt| {
+            let pts = rows
+                .iter()
+                .filter(|r| r.threads == nt)
+                .map(|r| ((r.fluid_particles as f64).log10(), r.us_per_particle_step))
+                .collect();
+            (format!("{nt} thread{}", if nt == 1 { "" } else { "s" }), pts)
+        })
+        .collect();
+    let series: Vec<crate::plot::Series> =
+        series.iter().map(|(n, p)| crate::plot::Series { name: n, points: p.clone() }).collect();
+    let svg = crate::plot::line_chart(
+        "WCSPH dam break: cost per fluid-particle step",
+        "log10(fluid particles)",
+        "microseconds per particle-step",
+        &series,
+    );
+    std::fs::write(out_dir.join("speed.svg"), svg)?;
+    std::fs::write(out_dir.join("speed.json"), serde_json::to_string_pretty(&rows)?)?;
+    println!("data: {}, plot: {}", out_dir.join("speed.json").display(), out_dir.join("speed.svg").display());
     Ok(())
 }
 

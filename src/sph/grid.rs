@@ -86,14 +86,18 @@ impl Grid {
         let kept = self.cell_start[nc] as usize;
         order.clear();
         order.resize(kept, 0);
-        let mut next: Vec<u32> = self.cell_start[..nc].to_vec();
+        // Scatter with cell_start[c] as cell c's cursor: afterwards it holds the end of
+        // cell c, the start of c + 1, so shifting by one restores the starts (no second
+        // array of the grid's size).
         for (i, &k) in keys.iter().enumerate() {
             if k != DROP {
-                let slot = &mut next[k as usize];
+                let slot = &mut self.cell_start[k as usize];
                 order[*slot as usize] = i as u32;
                 *slot += 1;
             }
         }
+        self.cell_start.copy_within(0..nc, 1);
+        self.cell_start[0] = 0;
     }
 
     /// Calls `f` with each contiguous range of sorted particles in the cells within

@@ -197,12 +197,20 @@ impl FluidWorld {
         self.build_lists();
     }
 
-    /// Neighbour lists of the active particles (all without individual steps); inactive
-    /// ones get empty lists.
+    /// Neighbour lists of the active particles (all without individual steps), and
+    /// their summed densities; inactive ones get empty lists and keep their density
+    /// (see [`Self::compute_densities`]).
     pub fn build_lists(&mut self) {
         let h = self.params.h;
-        let active = self.fluid.steps.as_ref().map(|s| &s.active[..]);
-        self.lists.build(&self.fluid.x, &self.grid, &self.boundary.x, &self.boundary.grid, h, active);
+        let f = &mut self.fluid;
+        let active = f.steps.as_ref().map(|s| &s.active[..]);
+        let density = neighbours::DensitySum {
+            kernel: self.kernel,
+            mass: self.params.mass,
+            psi: &self.boundary.psi,
+            rho: &mut f.rho,
+        };
+        self.lists.build(&f.x, &self.grid, &self.boundary.x, &self.boundary.grid, h, active, Some(density));
     }
 
     /// Switches individual time steps on: every particle active and unaged.
@@ -274,7 +282,8 @@ impl FluidWorld {
         self.boundary.resort(&self.boundary_source);
     }
 
-    /// Densities and pressures (see [`wcsph::compute_densities`]).
+    /// Pressures, and the densities of inactive particles (see
+    /// [`wcsph::compute_densities`]); the active ones were summed by [`Self::build_lists`].
     pub fn compute_densities(&mut self) {
         wcsph::compute_densities(self);
     }

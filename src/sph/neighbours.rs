@@ -6,8 +6,31 @@
 //! split the particle arrays into the same blocks.
 
 use super::grid::Grid;
+use super::kernel::CubicSpline;
 use super::Vec3;
 use rayon::prelude::*;
+
+/// What a list build also sums while it has each pair's distance at hand: the
+/// densities rho_i = m W(0) + sum_j m W_ij + sum_k Psi_k W_ik of the listed particles,
+/// in list order (so exactly as a separate pass over the lists would).
+pub struct DensitySum<'a> {
+    pub kernel: CubicSpline,
+    pub mass: f32,
+    pub psi: &'a [f32],
+    pub rho: &'a mut [f32],
+}
+
+/// Free room a list keeps before each particle's neighbours are appended: more than
+/// any particle has (about 30 fluid neighbours at rest density with h = 2 spacings).
+const HEADROOM: usize = 256;
+
+/// Makes room for one more particle's neighbours, growing by an eighth at a time.
+#[inline(always)]
+fn grow(list: &mut Vec<u32>) {
+    if list.capacity() - list.len() < HEADROOM {
+        list.reserve_exact(HEADROOM.max(list.len() / 8));
+    }
+}
 
 /// Particles per block of neighbour lists (also the rayon work unit of the passes).
 pub const BLOCK: usize = 256;
@@ -45,17 +68,46 @@ pub struct NeighbourLists {
 impl NeighbourLists {
     /// Rebuilds the lists: every fluid particle closer than `h` (other than itself) and
     /// every boundary particle closer than `h`, for the particles `active` marks (all
-    /// when `None`); the others get empty lists.
-    pub fn build(&mut self, x: &[Vec3], grid: &Grid, bx: &[Vec3], bgrid: &Grid, h: f32, active: Option<&[bool]>) {
+    /// when `None`); the others get empty lists. With `density`, also sums the listed
+    /// particles' densities.
+    ///
+    /// Each block's lists keep their capacity from build to build and grow in steps of
+    /// an eighth (see [`grow`]) instead of doubling, which would leave up to half of the
+    /// largest arrays unused.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(
+        &mut self,
+        x: &[Vec3],
+        grid: &Grid,
+        bx: &[Vec3],
+        bgrid: &Grid,
+        h: f32,
+        active: Option<&[bool]>,
+        density: Option<DensitySum>,
+    ) {
         let h2 = h * h;
         let nblocks = x.len().div_ceil(BLOCK);
         self.blocks.resize_with(nblocks, NeighbourBlock::default);
-        self.blocks.par_iter_mut().enumerate().for_each(|(b, blk)| {
+        let (kernel, mass, psi) = match &density {
+            Some(d) => (Some(d.kernel), d.mass, d.psi),
+            None => (None, 0.0, &[][..]),
+        };
+        let mut rho_chunks: Vec<Option<&mut [f32]>> = match density {
+            Some(d) => d.rho.chunks_mut(BLOCK).map(Some).collect(),
+            None => Vec::new(),
+        };
+        rho_chunks.resize_with(nblocks, || None);
+        self.blocks.par_iter_mut().zip(rho_chunks.into_par_iter()).enumerate().for_each(|(b, (blk, mut rho))| {
             let start = b * BLOCK;
             let end = (start + BLOCK).min(x.len());
-            blk.fluid.clear();
+            for list in [&mut blk.fluid, &mut blk.bnd] {
+                // A block whose particles now have far fewer neighbours gives memory back.
+                if list.capacity() > 2 * list.len() + 4 * HEADROOM {
+                    *list = Vec::with_capacity(list.len() + list.len() / 8 + HEADROOM);
+                }
+                list.clear();
+            }
             blk.fluid_off.clear();
-            blk.bnd.clear();
             blk.bnd_off.clear();
             blk.fluid_off.push(0);
             blk.bnd_off.push(0);
@@ -65,25 +117,40 @@ impl NeighbourLists {
                     blk.bnd_off.push(blk.bnd.len() as u32);
                     continue;
                 }
+                grow(&mut blk.fluid);
+                grow(&mut blk.bnd);
                 let xi = x[i];
+                let mut sf = 0.0f32;
                 grid.for_each_range(&xi, |r| {
                     for j in r {
-                        if j != i && (xi - x[j]).norm_squared() < h2 {
+                        let r2 = (xi - x[j]).norm_squared();
+                        if j != i && r2 < h2 {
                             blk.fluid.push(j as u32);
+                            if let Some(k) = &kernel {
+                                sf += k.w(r2.sqrt());
+                            }
                         }
                     }
                 });
                 blk.fluid_off.push(blk.fluid.len() as u32);
+                let mut sb = 0.0f32;
                 if !bx.is_empty() {
                     bgrid.for_each_range(&xi, |r| {
                         for k in r {
-                            if (xi - bx[k]).norm_squared() < h2 {
+                            let r2 = (xi - bx[k]).norm_squared();
+                            if r2 < h2 {
                                 blk.bnd.push(k as u32);
+                                if let Some(kern) = &kernel {
+                                    sb += psi[k] * kern.w(r2.sqrt());
+                                }
                             }
                         }
                     });
                 }
                 blk.bnd_off.push(blk.bnd.len() as u32);
+                if let (Some(k), Some(rho)) = (&kernel, rho.as_deref_mut()) {
+                    rho[i - start] = mass * k.w_zero() + mass * sf + sb;
+                }
             }
         });
     }

@@ -68,41 +68,22 @@ impl WcsphParams {
     }
 }
 
-/// Densities and pressures of every fluid particle from the current neighbour lists;
-/// under individual steps, inactive particles extrapolate theirs: rho += dt drho/dt.
+/// Pressures of every fluid particle from its density. Active particles' densities
+/// were summed while their neighbour lists were built (`NeighbourLists::build` with a
+/// `DensitySum`: rho_i = m W(0) + sum_j m W_ij + sum_k Psi_k W_ik); under individual
+/// steps, inactive particles extrapolate theirs here: rho += dt drho/dt.
 pub fn compute_densities(w: &mut FluidWorld) {
-    let k = w.kernel;
     let prm = w.params;
-    let m = prm.mass;
     let f = &mut w.fluid;
-    let (x, steps) = (&f.x, &f.steps);
-    let bx = &w.boundary.x;
-    let psi = &w.boundary.psi;
-    let self_rho = m * k.w_zero();
-    f.rho.par_chunks_mut(BLOCK).zip(f.p.par_chunks_mut(BLOCK)).zip(w.lists.blocks.par_iter()).enumerate().for_each(
-        |(b, ((rho, p), blk))| {
-            for l in 0..rho.len() {
-                let i = b * BLOCK + l;
-                if let Some(st) = steps.as_ref().filter(|st| !st.active[i]) {
-                    rho[l] += st.last_dt * st.drho[i];
-                    p[l] = prm.pressure(rho[l]);
-                    continue;
-                }
-                let xi = x[i];
-                let mut sf = 0.0f32;
-                for &j in blk.fluid_of(l) {
-                    sf += k.w((xi - x[j as usize]).norm());
-                }
-                let mut sb = 0.0f32;
-                for &kk in blk.bnd_of(l) {
-                    sb += psi[kk as usize] * k.w((xi - bx[kk as usize]).norm());
-                }
-                let r = self_rho + m * sf + sb;
-                rho[l] = r;
-                p[l] = prm.pressure(r);
+    let steps = &f.steps;
+    f.rho.par_chunks_mut(BLOCK).zip(f.p.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (rho, p))| {
+        for l in 0..rho.len() {
+            if let Some(st) = steps.as_ref().filter(|st| !st.active[b * BLOCK + l]) {
+                rho[l] += st.last_dt * st.drho[b * BLOCK + l];
             }
-        },
-    );
+            p[l] = prm.pressure(rho[l]);
+        }
+    });
 }
 
 /// Accelerations of every fluid particle: gravity, pressure, viscosity, boundary
