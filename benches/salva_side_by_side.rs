@@ -15,6 +15,7 @@
 use fluidrig::bench::{radius_for, SPEED_SCENE};
 use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
+use fluidrig::sph::boundary_akinci2012::BoundarySource;
 use fluidrig::sph::{FluidWorld, Vec3, WcsphParams};
 use fluidrig::time::{Cfl, Stepper};
 use salva3d::kernel::CubicSplineKernel;
@@ -84,11 +85,12 @@ fn front_error(samples: &[(f64, f64)]) -> f64 {
 /// (mean |error|, mean compression, front - x0).
 fn measure(template: &FluidWorld, mass: f32, x: Vec<Vec3>, x0: f64, spacing: f32) -> (f64, f64, f64) {
     let v = vec![Vec3::zeros(); x.len()];
+    let b = &template.boundary;
     let w = FluidWorld::new(
         WcsphParams { mass, ..template.params },
         x,
         v,
-        template.boundary_source.clone(),
+        BoundarySource { x: b.x.clone(), v: b.v.clone(), psi: b.psi.clone(), body: b.body.clone() },
         template.domain_min,
         template.domain_max,
     );
@@ -170,7 +172,7 @@ fn main() -> anyhow::Result<()> {
     }
 
     // salva3d, from the same particles and walls.
-    let walls: Vec<Vec3> = template.boundary_source.x.clone();
+    let walls: Vec<Vec3> = template.boundary.x.clone();
     let solver: DFSPHSolver<CubicSplineKernel, CubicSplineKernel> = DFSPHSolver::new();
     let mut liquid = LiquidWorld::new(solver, r as f32, 2.0, 1.0);
     // salva (like SPlisHSPlasH) gives a particle the volume 0.8 (2 r)^3, so its rest

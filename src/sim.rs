@@ -223,6 +223,7 @@ impl Simulation {
             world.body_moves = c.bodies.iter().map(|b| b.dynamic).collect();
             c.update_boundary(&mut world);
         }
+        world.release_static_boundary_source();
 
         let stepper = scene.time_stepping;
         let fluid_initial = world.fluid.len();

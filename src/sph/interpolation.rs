@@ -43,7 +43,7 @@ impl FluidWorld {
                 if r2 < h2 {
                     let w = self.kernel.w(r2.sqrt()) as f64;
                     sw += w;
-                    sp += self.params.fluid_pressure(f.p[j]) as f64 * w;
+                    sp += self.params.fluid_pressure(f.pressure(j)) as f64 * w;
                     sg += (f.rho[j] * g.dot(&d)) as f64 * w;
                 }
             }

@@ -30,8 +30,9 @@ pub struct FluidParticles {
     pub v: Vec<Vec3>,
     pub a: Vec<Vec3>,
     pub rho: Vec<Real>,
-    /// Pressure from the equation of state, unclamped.
-    pub p: Vec<Real>,
+    /// Pressure from the equation of state, unclamped, over density squared: p / rho^2,
+    /// the form the pressure force uses per pair (see [`Self::pressure`]).
+    pub p_rho2: Vec<Real>,
     /// Stable identity of each particle across reorderings.
     pub id: Vec<u32>,
     /// Per-particle step state, under individual time steps only.
@@ -85,6 +86,11 @@ impl FluidParticles {
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
+    /// Pressure of particle `i`, unclamped.
+    #[inline(always)]
+    pub fn pressure(&self, i: usize) -> Real {
+        self.p_rho2[i] * self.rho[i] * self.rho[i]
+    }
     /// Whether particle `i` has a finite position, velocity and density.
     #[inline]
     pub fn is_finite_at(&self, i: usize) -> bool {
@@ -98,7 +104,7 @@ impl FluidParticles {
         gather(&mut self.v, order);
         gather(&mut self.a, order);
         gather(&mut self.rho, order);
-        gather(&mut self.p, order);
+        gather(&mut self.p_rho2, order);
         gather(&mut self.id, order);
         if let Some(s) = &mut self.steps {
             gather(&mut s.age, order);
@@ -164,7 +170,7 @@ impl FluidWorld {
             v,
             a: vec![Vec3::zeros(); n],
             rho: vec![params.rho0; n],
-            p: vec![0.0; n],
+            p_rho2: vec![0.0; n],
             id: (0..n as u32).collect(),
             steps: None,
         };
@@ -279,7 +285,20 @@ impl FluidWorld {
     /// Re-sorts the boundary after the coupling moved bodies' particles in
     /// `boundary_source`.
     pub fn rebuild_boundary(&mut self) {
+        assert!(
+            self.boundary_source.x.len() == self.boundary.len(),
+            "the boundary's source was released (no body moves), so it cannot be re-sorted"
+        );
         self.boundary.resort(&self.boundary_source);
+    }
+
+    /// Frees the boundary's unsorted copy when no body moves (`body_moves`): the sorted
+    /// particles are all the passes read, and the copy is only needed to re-sort
+    /// moving bodies' particles.
+    pub fn release_static_boundary_source(&mut self) {
+        if !self.body_moves.iter().any(|&m| m) {
+            self.boundary_source = BoundarySource::default();
+        }
     }
 
     /// Pressures, and the densities of inactive particles (see

@@ -76,12 +76,12 @@ pub fn compute_densities(w: &mut FluidWorld) {
     let prm = w.params;
     let f = &mut w.fluid;
     let steps = &f.steps;
-    f.rho.par_chunks_mut(BLOCK).zip(f.p.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (rho, p))| {
+    f.rho.par_chunks_mut(BLOCK).zip(f.p_rho2.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (rho, p))| {
         for l in 0..rho.len() {
             if let Some(st) = steps.as_ref().filter(|st| !st.active[b * BLOCK + l]) {
                 rho[l] += st.last_dt * st.drho[b * BLOCK + l];
             }
-            p[l] = prm.pressure(rho[l]);
+            p[l] = prm.pressure(rho[l]) / (rho[l] * rho[l]);
         }
     });
 }
@@ -106,7 +106,7 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
     let nb = w.body_com.len();
     let coms = &w.body_com;
     let f = &mut w.fluid;
-    let (x, v, rho, p) = (&f.x, &f.v, &f.rho, &f.p);
+    let (x, v, rho, p_rho2) = (&f.x, &f.v, &f.rho, &f.p_rho2);
     let (bx, bv, psi, bbody) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi, &w.boundary.body);
     // Density rates only where individual steps need them.
     let (active, mut drho_chunks): (Option<&[bool]>, Vec<Option<&mut [f32]>>) = match f.steps.as_mut() {
@@ -128,8 +128,9 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                     }
                     let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
                     let mut div = 0.0f32;
-                    let p_raw = p[i];
-                    let pi = prm.fluid_pressure(p_raw) / (rhoi * rhoi);
+                    // p_i / rho_i^2, unclamped.
+                    let p_raw = p_rho2[i];
+                    let pi = prm.fluid_pressure(p_raw);
                     let mut a = Vec3::zeros();
                     for &j in blk.fluid_of(l) {
                         let j = j as usize;
@@ -137,7 +138,7 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                         let r2 = d.norm_squared();
                         let r = r2.sqrt();
                         let rhoj = rho[j];
-                        let mut s = pi + prm.fluid_pressure(p[j]) / (rhoj * rhoj);
+                        let mut s = pi + prm.fluid_pressure(p_rho2[j]);
                         let vd = (vi - v[j]).dot(&d);
                         if vd < 0.0 {
                             let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
@@ -150,8 +151,7 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                         a -= g * (m * s);
                     }
                     div *= m;
-                    let kappa_p =
-                        if p_raw >= 0.0 { 2.0 * p_raw / (rhoi * rhoi) } else { prm.adhesion * p_raw / (rhoi * rhoi) };
+                    let kappa_p = if p_raw >= 0.0 { 2.0 * p_raw } else { prm.adhesion * p_raw };
                     let nu_b = prm.friction * h * c / (2.0 * rhoi);
                     for &kk in blk.bnd_of(l) {
                         let kk = kk as usize;
