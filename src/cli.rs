@@ -92,6 +92,17 @@ enum BenchCommand {
         #[arg(long, default_value = "bench_out")]
         out: PathBuf,
     },
+    /// One row of `bench speed`, as JSON on stdout (run by `bench speed` in a process of
+    /// its own).
+    #[command(hide = true)]
+    SpeedRow {
+        #[arg(long)]
+        size: usize,
+        #[arg(long)]
+        threads: usize,
+        #[arg(long)]
+        steps: usize,
+    },
     /// Constant, global-CFL and individual steps against a reference: error and run time
     /// (table, JSON and SVG plot).
     Stepping {
@@ -192,6 +203,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 return Err(input_error("--threads, --sizes and --steps must be at least 1"));
             }
             bench::speed(&sizes, steps, &threads, &out)
+        }
+        Command::Bench { which: BenchCommand::SpeedRow { size, threads, steps } } => {
+            if size == 0 || threads == 0 || steps == 0 {
+                return Err(input_error("--size, --threads and --steps must be at least 1"));
+            }
+            println!("{}", serde_json::to_string(&bench::speed_row(size, threads, steps)?)?);
+            Ok(())
         }
         Command::Bench { which: BenchCommand::Stepping { out, duration_factor, threads } } => {
             if !(duration_factor > 0.0 && duration_factor <= 1.0) {

@@ -16,7 +16,7 @@ use std::time::Instant;
 pub const SPEED_SCENE: &str = include_str!("../../config/scenes/dam_break_koshizuka_oka_fine.yaml");
 
 /// One size and thread count of the speed benchmark.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct SpeedRow {
     pub fluid_particles: usize,
     pub boundary_particles: usize,
@@ -29,8 +29,7 @@ pub struct SpeedRow {
     pub us_per_particle_step: f64,
     pub mean_us_per_particle_step: f64,
     pub ms_per_step: f64,
-    /// Peak resident memory of the process so far, per fluid particle (sizes run in
-    /// increasing order, so this is the peak of the largest size yet).
+    /// Peak resident memory of the row's process, per fluid particle.
     pub peak_rss_bytes_per_particle: Option<f64>,
     /// Share of the step time spent in each phase, in percent.
     pub phase_percent: Vec<(String, f64)>,
@@ -54,13 +53,59 @@ pub fn peak_rss_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
-/// Runs the dam break at each size (ascending) with each thread count for `steps`
-/// steps after 10 warm-up steps; prints a table of microseconds per fluid-particle
-/// step (median step), the share of each phase, the speedup of the most threads over
-/// one and the peak memory per particle; writes `DIR/speed.json` and `DIR/speed.svg`.
+/// One row of the speed benchmark: the dam break at about `target` fluid particles
+/// with `threads` workers for `steps` timed steps after 10 warm-up steps. Runs in a
+/// process of its own (`bench speed` starts one per row) so that its peak memory is
+/// its own.
+pub fn speed_row(target: usize, threads: usize, steps: usize) -> anyhow::Result<SpeedRow> {
+    let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
+    let mut scene = base.clone();
+    scene.solver.particle_radius = radius_for(&base, target);
+    scene.probes.clear();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("worker threads")?;
+    pool.install(|| {
+        let mut sim = Simulation::new(&scene)?;
+        for _ in 0..10 {
+            sim.step(f64::INFINITY)?;
+        }
+        sim.phase_times = Default::default();
+        let mut times = Vec::with_capacity(steps);
+        for _ in 0..steps {
+            let t0 = Instant::now();
+            sim.step(f64::INFINITY)?;
+            times.push(t0.elapsed().as_secs_f64());
+        }
+        let n = sim.world.fluid.len();
+        let total: f64 = times.iter().sum();
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        let phase_total = sim.phase_times.total().max(1e-12);
+        Ok(SpeedRow {
+            fluid_particles: n,
+            boundary_particles: sim.world.boundary.len(),
+            particle_radius_m: scene.solver.particle_radius,
+            threads,
+            steps,
+            mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
+            us_per_particle_step: median * 1e6 / n as f64,
+            mean_us_per_particle_step: total * 1e6 / (steps as f64 * n as f64),
+            ms_per_step: median * 1e3,
+            peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / n as f64),
+            phase_percent: Phase::ALL
+                .iter()
+                .map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / phase_total))
+                .collect(),
+        })
+    })
+}
+
+/// Runs [`speed_row`] for each size (ascending) and thread count, each in a child
+/// process (`fluidrig bench speed-row`); prints a table of microseconds per
+/// fluid-particle step (median step), the share of each phase, the speedup over one
+/// thread and the peak memory per particle; writes `DIR/speed.json` and `DIR/speed.svg`.
 pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], out_dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
-    let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
+    let exe = std::env::current_exe().context("locating the fluidrig binary")?;
     let mut sizes = sizes.to_vec();
     sizes.sort_unstable();
     let mut rows: Vec<SpeedRow> = Vec::new();
@@ -70,45 +115,16 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], out_dir: &Path) -
         "fluid", "boundary", "radius_m", "threads", "neigh", "ms/step", "us/p-step", "speedup", "B/part"
     );
     for &target in &sizes {
-        let mut scene = base.clone();
-        scene.solver.particle_radius = radius_for(&base, target);
-        scene.probes.clear();
         for &nt in threads {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().context("worker threads")?;
-            let row = pool.install(|| -> anyhow::Result<SpeedRow> {
-                let mut sim = Simulation::new(&scene)?;
-                for _ in 0..10 {
-                    sim.step(f64::INFINITY)?;
-                }
-                sim.phase_times = Default::default();
-                let mut times = Vec::with_capacity(steps);
-                for _ in 0..steps {
-                    let t0 = Instant::now();
-                    sim.step(f64::INFINITY)?;
-                    times.push(t0.elapsed().as_secs_f64());
-                }
-                let n = sim.world.fluid.len();
-                let total: f64 = times.iter().sum();
-                times.sort_by(f64::total_cmp);
-                let median = times[times.len() / 2];
-                let phase_total = sim.phase_times.total().max(1e-12);
-                Ok(SpeedRow {
-                    fluid_particles: n,
-                    boundary_particles: sim.world.boundary.len(),
-                    particle_radius_m: scene.solver.particle_radius,
-                    threads: nt,
-                    steps,
-                    mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
-                    us_per_particle_step: median * 1e6 / n as f64,
-                    mean_us_per_particle_step: total * 1e6 / (steps as f64 * n as f64),
-                    ms_per_step: median * 1e3,
-                    peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / n as f64),
-                    phase_percent: Phase::ALL
-                        .iter()
-                        .map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / phase_total))
-                        .collect(),
-                })
-            })?;
+            let out = std::process::Command::new(&exe)
+                .args(["bench", "speed-row", "--size", &target.to_string(), "--threads", &nt.to_string()])
+                .args(["--steps", &steps.to_string()])
+                .output()
+                .context("running a benchmark row")?;
+            if !out.status.success() {
+                anyhow::bail!("benchmark row {target} x {nt} failed: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            let row: SpeedRow = serde_json::from_slice(&out.stdout).context("reading a benchmark row")?;
             let one = rows.iter().find(|r| r.fluid_particles == row.fluid_particles && r.threads == 1);
             let speedup =
                 one.map_or("-".to_string(), |o| format!("{:.2}x", o.us_per_particle_step / row.us_per_particle_step));
