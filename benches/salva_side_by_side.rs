@@ -41,6 +41,8 @@ struct Side {
     /// salva only: cost per particle per 5 ms frame.
     us_per_particle_frame: Option<f64>,
     wall_s_per_simulated_s: f64,
+    /// How far the run got (salva may stop early).
+    simulated_s: f64,
     mean_density_error: f64,
     mean_compression: f64,
     front_rms_vs_experiment: f64,
@@ -157,6 +159,7 @@ fn main() -> anyhow::Result<()> {
             sim.step(duration - sim.t)?;
             wall += t0.elapsed().as_secs_f64();
         }
+        println!("  {label}: {} steps in {wall:.1} s", sim.steps);
         sides.push(Side {
             solver: label,
             fluid_particles: n,
@@ -165,6 +168,7 @@ fn main() -> anyhow::Result<()> {
             us_per_particle_step: wall * 1e6 / (sim.steps as f64 * n as f64),
             us_per_particle_frame: None,
             wall_s_per_simulated_s: wall / duration,
+            simulated_s: duration,
             mean_density_error: mean(&dens),
             mean_compression: mean(&comp),
             front_rms_vs_experiment: front_error(&front),
@@ -183,6 +187,7 @@ fn main() -> anyhow::Result<()> {
     liquid.add_boundary(Boundary::new(walls, Default::default()));
     let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut t, mut wall, mut substeps, mut frames) = (0.0f64, 0.0, 0u64, 0u64);
+    let mut salva_failed_at = None;
     let mut next = 0.0;
     while duration - t > 1e-9 {
         if t + 1e-12 >= next {
@@ -195,7 +200,14 @@ fn main() -> anyhow::Result<()> {
         }
         let dt = SALVA_FRAME.min(duration - t);
         let t0 = Instant::now();
-        liquid.step(dt as f32, &gravity);
+        // salva asserts on particles it finds with no density (seen at 30k particles
+        // when the surge hits the far wall): reported, and its run ends there.
+        let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| liquid.step(dt as f32, &gravity)));
+        if stepped.is_err() {
+            println!("salva3d panicked at t = {t:.3} s; its figures below cover 0..{t:.3} s");
+            salva_failed_at = Some(t);
+            break;
+        }
         wall += t0.elapsed().as_secs_f64();
         substeps += liquid.counters.nsubsteps as u64;
         frames += 1;
@@ -208,11 +220,15 @@ fn main() -> anyhow::Result<()> {
         wall_s: wall,
         us_per_particle_step: wall * 1e6 / (substeps as f64 * n as f64),
         us_per_particle_frame: Some(wall * 1e6 / (frames as f64 * n as f64)),
-        wall_s_per_simulated_s: wall / duration,
+        wall_s_per_simulated_s: wall / t.max(1e-9),
+        simulated_s: t,
         mean_density_error: mean(&dens),
         mean_compression: mean(&comp),
         front_rms_vs_experiment: front_error(&front),
     };
+    if let Some(t) = salva_failed_at {
+        println!("(salva3d stopped at {t:.3} s of {duration} s)");
+    }
 
     sides.push(salva);
     println!(
