@@ -133,17 +133,25 @@ fn main() -> anyhow::Result<()> {
     let c_auto = scene.solver.speed_of_sound;
     let g = Cfl { dt_max: 1e-3, ..Cfl::GLOBAL };
     let no_acoustic = Cfl { lambda_c: f64::INFINITY, ..g };
+    let x2 = Cfl { lambda_v: 0.2, lambda_f: 0.1, ..no_acoustic };
     let variants = [
-        ("fluidrig WCSPH, global CFL", c_auto, g),
-        ("fluidrig, no acoustic limit", c_auto, no_acoustic),
-        ("fluidrig, c_s / 2, no acoustic", 0.5 * c_auto, no_acoustic),
-        ("fluidrig, CFL x2, no acoustic", c_auto, Cfl { lambda_v: 0.2, lambda_f: 0.1, ..no_acoustic }),
+        ("fluidrig WCSPH, global CFL", c_auto, Stepper::GlobalCfl(g)),
+        ("fluidrig, no acoustic limit", c_auto, Stepper::GlobalCfl(no_acoustic)),
+        ("fluidrig, c_s / 2, no acoustic", 0.5 * c_auto, Stepper::GlobalCfl(no_acoustic)),
+        ("fluidrig, CFL x2, no acoustic", c_auto, Stepper::GlobalCfl(x2)),
+        (
+            "fluidrig, CFL x3, no acoustic",
+            c_auto,
+            Stepper::GlobalCfl(Cfl { lambda_v: 0.3, lambda_f: 0.15, ..no_acoustic }),
+        ),
+        // Individual steps at the global numbers (twice the paper's individual ones).
+        ("fluidrig individual, CFL x2, no ac.", c_auto, Stepper::Individual(no_acoustic)),
     ];
     let mut sides = Vec::new();
-    for (label, c, cfl) in variants {
+    for (label, c, stepper) in variants {
         let mut sc = scene.clone();
         sc.solver.speed_of_sound = c;
-        sc.time_stepping = Stepper::GlobalCfl(cfl);
+        sc.time_stepping = stepper;
         let mut sim = Simulation::new(&sc)?;
         let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
         let (mut wall, mut next) = (0.0, 0.0);
