@@ -14,6 +14,7 @@ pub mod plot;
 pub mod probes;
 pub mod report;
 pub mod rigid;
+pub mod ros;
 pub mod sample_tool;
 pub mod sampling;
 pub mod scene;
