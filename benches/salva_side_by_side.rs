@@ -18,6 +18,7 @@ use fluidrig::sim::Simulation;
 use fluidrig::sph::boundary_akinci2012::BoundarySource;
 use fluidrig::sph::{FluidWorld, Vec3, WcsphParams};
 use fluidrig::time::{Cfl, Stepper};
+use fluidrig::util::interpolate;
 use salva3d::kernel::CubicSplineKernel;
 use salva3d::object::{Boundary, Fluid};
 use salva3d::solver::DFSPHSolver;
@@ -64,18 +65,14 @@ fn experiment() -> Vec<(f64, f64)> {
 /// RMS relative error of the front (samples of (t, x_front - x0)) over T in [0.5, 3].
 fn front_error(samples: &[(f64, f64)]) -> f64 {
     let scale = (2.0 * 9.81 / L).sqrt();
+    let t_dimless: Vec<f64> = samples.iter().map(|s| s.0 * scale).collect();
+    let z: Vec<f64> = samples.iter().map(|s| s.1 / L).collect();
     let (mut sq, mut n) = (0.0, 0);
     for (t, z_exp) in experiment() {
         if !(0.5..=3.0).contains(&t) {
             continue;
         }
-        let k = samples.partition_point(|s| s.0 * scale <= t);
-        if k == 0 || k >= samples.len() {
-            continue;
-        }
-        let (a, b) = (samples[k - 1], samples[k]);
-        let w = (t - a.0 * scale) / ((b.0 - a.0) * scale);
-        let z = (a.1 * (1.0 - w) + b.1 * w) / L;
+        let Some(z) = interpolate(&t_dimless, &z, t) else { continue };
         sq += ((z - z_exp) / z_exp).powi(2);
         n += 1;
     }

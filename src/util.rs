@@ -51,3 +51,16 @@ impl Fnv1a {
         self.0
     }
 }
+
+/// Linear interpolation of samples `(t, v)` (times ascending) at `tq`; `None` outside
+/// `[t[0], t[last]]` or with fewer than two samples.
+pub fn interpolate(t: &[f64], v: &[f64], tq: f64) -> Option<f64> {
+    let n = t.len().min(v.len());
+    if n < 2 || !(tq >= t[0] && tq <= t[n - 1]) {
+        return None;
+    }
+    let i = t[..n].partition_point(|&x| x <= tq).clamp(1, n - 1);
+    let span = t[i] - t[i - 1];
+    let w = if span > 0.0 { (tq - t[i - 1]) / span } else { 0.0 };
+    Some(v[i - 1] * (1.0 - w) + v[i] * w)
+}

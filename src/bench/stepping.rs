@@ -14,6 +14,7 @@ use crate::probes::{ProbeSeries, ProbeValues};
 use crate::scene::{BodySource, Scene};
 use crate::sim::Simulation;
 use crate::time::{Cfl, Stepper};
+use crate::util::interpolate;
 use anyhow::Context;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -110,13 +111,7 @@ fn run(scene: &Scene, label: String, stepper: Stepper, cfl_scale: f64, acoustic:
 fn rms(t: &[f64], v: &[f64], rt: &[f64], rv: &[f64]) -> Option<f64> {
     let (mut sum, mut n) = (0.0, 0usize);
     for (&ti, &vi) in t.iter().zip(v) {
-        if rt.is_empty() || ti < rt[0] || ti > rt[rt.len() - 1] {
-            continue;
-        }
-        let k = rt.partition_point(|&x| x < ti).clamp(1, rt.len().max(2) - 1);
-        let (t0, t1) = (rt[k - 1], rt[k.min(rt.len() - 1)]);
-        let f = if t1 > t0 { (ti - t0) / (t1 - t0) } else { 0.0 };
-        let r = rv[k - 1] + f * (rv[k.min(rv.len() - 1)] - rv[k - 1]);
+        let Some(r) = interpolate(rt, rv, ti) else { continue };
         if vi.is_finite() && r.is_finite() {
             sum += (vi - r) * (vi - r);
             n += 1;

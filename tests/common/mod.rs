@@ -65,8 +65,7 @@ pub fn read_csv(rel: &str) -> Vec<(f64, f64)> {
 
 /// Linear interpolation of the samples (t, v) at time `tq`.
 pub fn interpolate(t: &[f64], v: &[f64], tq: f64) -> f64 {
-    let i = t.partition_point(|&x| x <= tq);
-    assert!(i > 0 && i < t.len(), "{tq} inside the sampled range [{}, {}]", t[0], t[t.len() - 1]);
-    let w = (tq - t[i - 1]) / (t[i] - t[i - 1]);
-    v[i - 1] * (1.0 - w) + v[i] * w
+    let inside = !t.is_empty() && tq >= t[0] && tq < t[t.len() - 1];
+    assert!(inside, "{tq} inside the sampled range [{}, {}]", t[0], t[t.len() - 1]);
+    fluidrig::util::interpolate(t, v, tq).expect("inside the samples")
 }
