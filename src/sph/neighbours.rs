@@ -35,6 +35,18 @@ fn grow(list: &mut Vec<u32>) {
 /// Particles per block of neighbour lists (also the rayon work unit of the passes).
 pub const BLOCK: usize = 256;
 
+/// `data` (one value per particle) cut into the blocks of [`BLOCK`] particles, one
+/// entry per block of `n` particles; all `None` without data. Lets an optional
+/// per-particle output ride along a parallel pass over the blocks.
+pub fn block_chunks(data: Option<&mut [f32]>, n: usize) -> Vec<Option<&mut [f32]>> {
+    let mut chunks: Vec<Option<&mut [f32]>> = match data {
+        Some(d) => d.chunks_mut(BLOCK).map(Some).collect(),
+        None => Vec::new(),
+    };
+    chunks.resize_with(n.div_ceil(BLOCK), || None);
+    chunks
+}
+
 /// Neighbour lists of one block of particles.
 #[derive(Debug, Default, Clone)]
 pub struct NeighbourBlock {
@@ -92,11 +104,7 @@ impl NeighbourLists {
             Some(d) => (Some(d.kernel), d.mass, d.psi),
             None => (None, 0.0, &[][..]),
         };
-        let mut rho_chunks: Vec<Option<&mut [f32]>> = match density {
-            Some(d) => d.rho.chunks_mut(BLOCK).map(Some).collect(),
-            None => Vec::new(),
-        };
-        rho_chunks.resize_with(nblocks, || None);
+        let rho_chunks = block_chunks(density.map(|d| d.rho), x.len());
         self.blocks.par_iter_mut().zip(rho_chunks.into_par_iter()).enumerate().for_each(|(b, (blk, mut rho))| {
             let start = b * BLOCK;
             let end = (start + BLOCK).min(x.len());

@@ -14,7 +14,7 @@
 //! h is the kernel's support radius throughout, so alpha and sigma are relative to it.
 
 use super::boundary_akinci2012::STATIC;
-use super::neighbours::BLOCK;
+use super::neighbours::{block_chunks, BLOCK};
 use super::{FluidWorld, Vec3};
 
 type V64 = nalgebra::Vector3<f64>;
@@ -109,11 +109,11 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
     let (x, v, rho, p_rho2) = (&f.x, &f.v, &f.rho, &f.p_rho2);
     let (bx, bv, psi, bbody) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi, &w.boundary.body);
     // Density rates only where individual steps need them.
-    let (active, mut drho_chunks): (Option<&[bool]>, Vec<Option<&mut [f32]>>) = match f.steps.as_mut() {
-        Some(st) => (Some(&st.active[..]), st.drho.chunks_mut(BLOCK).map(Some).collect()),
-        None => (None, Vec::new()),
+    let (active, drho) = match f.steps.as_mut() {
+        Some(st) => (Some(&st.active[..]), Some(&mut st.drho[..])),
+        None => (None, None),
     };
-    drho_chunks.resize_with(f.a.len().div_ceil(BLOCK), || None);
+    let drho_chunks = block_chunks(drho, f.a.len());
     let per_block: Vec<Vec<[V64; 2]>> =
         f.a.par_chunks_mut(BLOCK)
             .zip(w.lists.blocks.par_iter())
