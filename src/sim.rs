@@ -280,12 +280,13 @@ impl Simulation {
         let blow_up = |dt: f64, cause: String| SimError::BlowUp { step: self.steps + 1, t: self.t + dt, cause };
         pt.time(Phase::Forces, || w.compute_accelerations());
         let (h, c) = (w.params.h as f64, w.params.sound_speed as f64);
-        let (dt, limit) = pt.time(Phase::StepSize, || {
+        let (dt, limit, a_max) = pt.time(Phase::StepSize, || {
             let (v_max, a_max) = (w.max_speed() as f64, w.max_accel() as f64);
-            self.stepper.next_dt(h, c, v_max, a_max)
+            let (dt, limit) = self.stepper.next_dt(h, c, v_max, a_max);
+            (dt, limit, a_max)
         });
         let mut dt = dt.min(max_dt);
-        if let Some(i) = w.first_non_finite_accel() {
+        if let Some(i) = (!a_max.is_finite()).then(|| w.first_non_finite_accel()).flatten() {
             return Err(blow_up(
                 dt,
                 format!(

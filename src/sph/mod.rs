@@ -69,12 +69,6 @@ impl ParticleSteps {
     pub fn new(n: usize) -> ParticleSteps {
         ParticleSteps { age: vec![0.0; n], drho: vec![0.0; n], active: vec![true; n], ..Default::default() }
     }
-
-    /// Whether particle `i` is active (always, without individual steps).
-    #[inline(always)]
-    pub fn is_active(steps: &Option<ParticleSteps>, i: usize) -> bool {
-        steps.as_ref().is_none_or(|s| s.active[i])
-    }
 }
 
 impl FluidParticles {
@@ -351,9 +345,12 @@ impl FluidWorld {
         self.fluid.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, Real::max)
     }
 
-    /// Largest acceleration magnitude from the last force pass.
+    /// Largest acceleration magnitude from the last force pass; NaN if any
+    /// acceleration is NaN (`Real::max` would skip it), so one pass also tells
+    /// whether [`Self::first_non_finite_accel`] needs to look.
     pub fn max_accel(&self) -> Real {
-        self.fluid.a.par_iter().map(|a| a.norm()).reduce(|| 0.0, Real::max)
+        let nan_max = |a: Real, b: Real| if a.is_nan() || b.is_nan() { Real::NAN } else { a.max(b) };
+        self.fluid.a.par_iter().map(|a| a.norm()).reduce(|| 0.0, nan_max)
     }
 
     /// Largest speed after a step of `dt` with the current accelerations.
