@@ -12,8 +12,7 @@
 //! and mean compression, and the front's RMS relative error against the experiment.
 //! Timings are not asserted anywhere.
 
-use fluidrig::bench::{radius_for, SPEED_SCENE};
-use fluidrig::scene::Scene;
+use fluidrig::bench::speed_scene;
 use fluidrig::sim::Simulation;
 use fluidrig::sph::boundary_akinci2012::BoundarySource;
 use fluidrig::sph::{FluidWorld, Vec3, WcsphParams};
@@ -107,10 +106,7 @@ fn main() -> anyhow::Result<()> {
     let threads =
         arg(&args, "--threads").unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     rayon::ThreadPoolBuilder::new().num_threads(threads).build_global()?;
-    let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
-    let mut scene = base.clone();
-    scene.solver.particle_radius = radius_for(&base, target);
-    scene.probes.clear();
+    let scene = speed_scene(target)?;
     let r = scene.solver.particle_radius;
     let spacing = scene.solver.spacing() as f32;
     let x0 = scene.container.min[0];

@@ -45,6 +45,16 @@ pub fn radius_for(scene: &Scene, target: usize) -> f64 {
     s.solver.particle_radius
 }
 
+/// [`SPEED_SCENE`] at about `target` fluid particles, without probes (what `bench
+/// speed` and the salva side-by-side benchmark run).
+pub fn speed_scene(target: usize) -> anyhow::Result<Scene> {
+    let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
+    let mut scene = base.clone();
+    scene.solver.particle_radius = radius_for(&base, target);
+    scene.probes.clear();
+    Ok(scene)
+}
+
 /// Peak resident set size of this process (Linux `VmHWM`), bytes.
 pub fn peak_rss_bytes() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -58,10 +68,7 @@ pub fn peak_rss_bytes() -> Option<f64> {
 /// process of its own (`bench speed` starts one per row) so that its peak memory is
 /// its own.
 pub fn speed_row(target: usize, threads: usize, steps: usize) -> anyhow::Result<SpeedRow> {
-    let base = Scene::from_yaml(SPEED_SCENE, "dam_break_koshizuka_oka_fine.yaml", "dam_break_koshizuka_oka_fine")?;
-    let mut scene = base.clone();
-    scene.solver.particle_radius = radius_for(&base, target);
-    scene.probes.clear();
+    let scene = speed_scene(target)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("worker threads")?;
     pool.install(|| {
         let mut sim = Simulation::new(&scene)?;
