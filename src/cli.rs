@@ -42,6 +42,20 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run a scene as the ROS 2 node `fluidrig` (topics, services, parameters); ROS
+    /// arguments follow `--ros-args` (`-p name:=value`, `--params-file F`, `-r __ns:=/x`,
+    /// `-r __node:=name`, remaps). Stops on SIGINT or SIGTERM.
+    Run {
+        /// Scene file (YAML); default: config/scenes/dam_break_floating_body.yaml, or the
+        /// `scene` parameter.
+        scene: Option<PathBuf>,
+        /// Worker threads for the physics (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// The arguments after `--ros-args` (filled in before parsing).
+        #[arg(skip)]
+        ros_args: Vec<String>,
+    },
     /// Validate a scene file and print what it describes.
     Check {
         /// Scene file (YAML).
@@ -161,8 +175,15 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    let args: Vec<String> = args.into_iter().map(|a| a.into().to_string_lossy().into_owned()).collect();
+    let (args, ros) = crate::ros::args::RosArgs::split(&args);
     let cli = match Cli::try_parse_from(args) {
-        Ok(c) => c,
+        Ok(mut c) => {
+            if let Command::Run { ros_args, .. } = &mut c.command {
+                *ros_args = ros;
+            }
+            c
+        }
         Err(e) => {
             let _ = e.print();
             return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
@@ -188,6 +209,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate { scene, duration, report, threads } => simulate(scene, duration, report, threads),
         Command::Check { scene } => check(scene),
+        Command::Run { scene, threads, ros_args } => {
+            if threads == Some(0) {
+                return Err(input_error("--threads: must be at least 1, got 0"));
+            }
+            crate::ros::node::run(scene, &ros_args, threads)
+        }
         Command::Sample { input, radius, iterations, relaxation, out, report } => {
             let relaxation = match relaxation {
                 RelaxationArg::DensityGradient => Relaxation::DensityGradient,

@@ -10,6 +10,7 @@ pub mod assets;
 pub mod bench;
 pub mod cli;
 pub mod coupling;
+pub mod entities;
 pub mod plot;
 pub mod probes;
 pub mod report;

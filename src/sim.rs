@@ -133,11 +133,25 @@ pub struct Simulation {
     /// run equals a global-CFL run with the same numbers: a check of the mode).
     pub all_active: bool,
     settling: bool,
+    /// Bodies can be spawned, deleted and placed while it runs (see `entities`): the
+    /// boundary's unsorted copy is kept for that.
+    pub editable: bool,
+    /// Bodies spawned since it was built, as spawned (a reset can keep them).
+    pub spawned: Vec<crate::scene::Body>,
 }
 
 impl Simulation {
     /// Builds the particles of `scene` and samples the probes at t = 0.
     pub fn new(scene: &Scene) -> Result<Simulation, SimError> {
+        Simulation::build(scene, false)
+    }
+
+    /// [`Simulation::new`] for a scene whose bodies change while it runs (the node's).
+    pub fn new_editable(scene: &Scene) -> Result<Simulation, SimError> {
+        Simulation::build(scene, true)
+    }
+
+    fn build(scene: &Scene, editable: bool) -> Result<Simulation, SimError> {
         // Physics code below sees only validated input, but a body can still be too thin
         // to sample: that is reported, not unwrapped.
         let s = &scene.solver;
@@ -223,7 +237,9 @@ impl Simulation {
             world.body_moves = c.bodies.iter().map(|b| b.dynamic).collect();
             c.update_boundary(&mut world);
         }
-        world.release_static_boundary_source();
+        if !editable {
+            world.release_static_boundary_source();
+        }
 
         let stepper = scene.time_stepping;
         let fluid_initial = world.fluid.len();
@@ -242,6 +258,8 @@ impl Simulation {
             settle_steps: 0,
             all_active: false,
             settling: false,
+            editable,
+            spawned: Vec::new(),
         };
         sim.settle()?;
         sim.probes.sample_due(0.0, &sim.world, sim.coupling.as_ref());

@@ -81,11 +81,27 @@ pub fn resolve_mesh_path(filename: &str, urdf_dir: &Path, package_paths: &[PathB
 /// The collision shapes of every link of the URDF at `path`.
 pub fn collision_shapes(path: &Path, package_paths: &[PathBuf]) -> Result<Vec<CollisionShape>, AssetError> {
     let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
-    let robot =
-        urdf_rs::read_from_string(&text).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
-    let dir = path.parent().unwrap_or(Path::new("."));
+    let robot = parse_urdf(&read_urdf(path)?, &file)?;
+    shapes_of(&robot, &file, path.parent().unwrap_or(Path::new(".")), package_paths)
+}
+
+fn read_urdf(path: &Path) -> Result<String, AssetError> {
+    std::fs::read_to_string(path).map_err(|e| AssetError::Urdf { file: path.display().to_string(), why: e.to_string() })
+}
+
+fn parse_urdf(text: &str, file: &str) -> Result<urdf_rs::Robot, AssetError> {
+    urdf_rs::read_from_string(text).map_err(|e| AssetError::Urdf { file: file.to_string(), why: e.to_string() })
+}
+
+/// The collision shapes of `robot`, read from `file` (for messages), its relative mesh
+/// paths beside `dir`.
+fn shapes_of(
+    robot: &urdf_rs::Robot,
+    file: &str,
+    dir: &Path,
+    package_paths: &[PathBuf],
+) -> Result<Vec<CollisionShape>, AssetError> {
+    let file = file.to_string();
     let poses = link_poses(&robot).map_err(|why| AssetError::Urdf { file: file.clone(), why })?;
     let mut out = Vec::new();
     for link in &robot.links {
@@ -242,19 +258,27 @@ fn finite_pose(file: &str, what: &str, xyz: [f64; 3], rpy: [f64; 3]) -> Result<I
 /// theorem); revolute, continuous and prismatic joints join groups. Floating, planar
 /// and spherical joints are refused with the joint named.
 pub fn load_robot(path: &Path, package_paths: &[PathBuf]) -> Result<RobotModel, AssetError> {
+    load_robot_text(&read_urdf(path)?, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")), package_paths)
+}
+
+/// [`load_robot`] for URDF text (a spawn request's), named `file` in messages, its
+/// relative mesh paths resolved beside `dir`.
+pub fn load_robot_text(
+    text: &str,
+    file: &str,
+    dir: &Path,
+    package_paths: &[PathBuf],
+) -> Result<RobotModel, AssetError> {
     use nalgebra::{Matrix3, Vector3};
-    let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
-    let robot =
-        urdf_rs::read_from_string(&text).map_err(|e| AssetError::Urdf { file: file.clone(), why: e.to_string() })?;
+    let robot = parse_urdf(text, file)?;
+    let file = file.to_string();
     if robot.links.is_empty() {
         return Err(AssetError::Urdf { file, why: "the robot has no links".into() });
     }
     for j in &robot.joints {
         finite_pose(&file, &format!("joint `{}`", j.name), j.origin.xyz.0, j.origin.rpy.0)?;
     }
-    let shapes = collision_shapes(path, package_paths)?;
+    let shapes = shapes_of(&robot, &file, dir, package_paths)?;
     let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let idx = |n: &str| names.iter().position(|&m| m == n);
     // Union-find over fixed joints; the group's top link is the one nearest the root.

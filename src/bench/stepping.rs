@@ -151,7 +151,7 @@ fn errors(scene: &Scene, run: &mut SteppingRun, probes: &[ProbeSeries], referenc
                     .iter()
                     .find_map(|b| match &b.source {
                         BodySource::Primitive { shape, .. } => Some(shape.volume().cbrt()),
-                        BodySource::Urdf { .. } => None,
+                        BodySource::Urdf { .. } | BodySource::UrdfText { .. } => None,
                     })
                     .unwrap_or(column);
                 parts.push(e / size);

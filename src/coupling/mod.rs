@@ -7,12 +7,12 @@
 //! the body's pose with its velocity at each point; the fluid's reactions on them, summed
 //! per body in the SPH force pass, go to rapier as one force and one torque.
 
-use crate::assets::{load_robot, JointKind, ShapeSource};
+use crate::assets::{load_robot, load_robot_text, JointKind, ShapeSource};
 use crate::rigid::{BodyInit, ColliderShape, MassSpec, RigidWorld};
 use crate::sampling::level_set::{LevelSet, Offset, Primitive};
 use crate::sampling::mesh::{load_mesh, MeshLevelSet};
 use crate::sampling::SamplingParams;
-use crate::scene::{BodySource, Scene};
+use crate::scene::{Body, BodySource, Scene};
 use crate::sim::sample_cached;
 use crate::sph::boundary_akinci2012::{akinci_psi, BoundarySource};
 use crate::sph::kernel::CubicSpline;
@@ -62,7 +62,8 @@ pub struct Coupling {
     pub rigid: RigidWorld,
     pub bodies: Vec<CoupledBody>,
     /// Every collision shape at its initial world pose, to clear the fluid out of it.
-    initial_shapes: Vec<(Isometry3<f64>, Box<dyn LevelSet>)>,
+    /// with the index of its group in `bodies`.
+    initial_shapes: Vec<(usize, Isometry3<f64>, Box<dyn LevelSet>)>,
 }
 
 struct Group {
@@ -87,7 +88,59 @@ fn file_hash(path: &std::path::Path) -> u64 {
     h.finish()
 }
 
+/// The link groups and joints of a URDF body at `body_pose`.
+fn urdf_groups(
+    b: &Body,
+    model: &crate::assets::RobotModel,
+    fixed_root: bool,
+    file: &str,
+    body_pose: Isometry3<f64>,
+) -> Result<(Vec<Group>, Vec<crate::assets::JointModel>), String> {
+    let mut groups = Vec::new();
+    for (g, lg) in model.groups.iter().enumerate() {
+        let dynamic = b.dynamic && !(g == model.root && fixed_root);
+        if dynamic && !(lg.mass > 0.0) {
+            return Err(format!(
+                "{file}: link `{}` of body `{}` moves but has no mass (give its <inertial> a positive mass)",
+                lg.name, b.name
+            ));
+        }
+        let i = lg.inertia;
+        groups.push(Group {
+            name: if g == model.root { b.name.clone() } else { format!("{}/{}", b.name, lg.name) },
+            shapes: lg.shapes.clone(),
+            mass: MassSpec::Explicit {
+                mass: lg.mass as f32,
+                com: to_glam([lg.com.x, lg.com.y, lg.com.z]),
+                inertia: rapier3d::prelude::Matrix::from_cols_array(&[
+                    i[(0, 0)] as f32,
+                    i[(1, 0)] as f32,
+                    i[(2, 0)] as f32,
+                    i[(0, 1)] as f32,
+                    i[(1, 1)] as f32,
+                    i[(2, 1)] as f32,
+                    i[(0, 2)] as f32,
+                    i[(1, 2)] as f32,
+                    i[(2, 2)] as f32,
+                ]),
+            },
+            pose: body_pose * lg.pose,
+            dynamic,
+            primitive: None,
+        });
+    }
+    Ok((groups, model.joints.clone()))
+}
+
 impl Coupling {
+    /// The rigid world of `scene` with its tank and no bodies yet.
+    pub fn empty(scene: &Scene) -> Coupling {
+        let mut rigid = RigidWorld::new(to_glam(scene.gravity));
+        let c = &scene.container;
+        rigid.add_tank(c.min, c.max, c.open_top);
+        Coupling { rigid, bodies: Vec::new(), initial_shapes: Vec::new() }
+    }
+
     /// Builds the scene's bodies in rapier (with the tank as fixed colliders), URDF link
     /// groups and joints included, and appends their boundary particles, placed at
     /// their initial poses, to `src`.
@@ -99,139 +152,185 @@ impl Coupling {
         offset: f64,
         params: &SamplingParams,
     ) -> Result<Coupling, String> {
-        let mut rigid = RigidWorld::new(to_glam(scene.gravity));
-        let c = &scene.container;
-        rigid.add_tank(c.min, c.max, c.open_top);
-        let mut bodies = Vec::new();
-        let mut initial_shapes: Vec<(Isometry3<f64>, Box<dyn LevelSet>)> = Vec::new();
+        let mut c = Coupling::empty(scene);
         for b in &scene.bodies {
-            let body_pose = crate::assets::pose(b.position, b.rpy);
-            let first = bodies.len();
-            let (groups, joints) = match &b.source {
-                BodySource::Primitive { shape, mass } => (
-                    vec![Group {
-                        name: b.name.clone(),
-                        shapes: vec![(Isometry3::identity(), ShapeSource::Primitive(*shape))],
-                        mass: MassSpec::Density((*mass / shape.volume()) as f32),
-                        pose: body_pose,
-                        dynamic: b.dynamic,
-                        primitive: Some(*shape),
-                    }],
-                    Vec::new(),
-                ),
-                BodySource::Urdf { path, fixed_root } => {
-                    let model = load_robot(path, &scene.package_paths).map_err(|e| e.to_string())?;
-                    let mut groups = Vec::new();
-                    for (g, lg) in model.groups.iter().enumerate() {
-                        let dynamic = b.dynamic && !(g == model.root && *fixed_root);
-                        if dynamic && !(lg.mass > 0.0) {
-                            return Err(format!(
-                                "{}: link `{}` of body `{}` moves but has no mass (give its <inertial> a positive mass)",
-                                path.display(),
-                                lg.name,
-                                b.name
-                            ));
-                        }
-                        let i = lg.inertia;
-                        groups.push(Group {
-                            name: if g == model.root { b.name.clone() } else { format!("{}/{}", b.name, lg.name) },
-                            shapes: lg.shapes.clone(),
-                            mass: MassSpec::Explicit {
-                                mass: lg.mass as f32,
-                                com: to_glam([lg.com.x, lg.com.y, lg.com.z]),
-                                inertia: rapier3d::prelude::Matrix::from_cols_array(&[
-                                    i[(0, 0)] as f32,
-                                    i[(1, 0)] as f32,
-                                    i[(2, 0)] as f32,
-                                    i[(0, 1)] as f32,
-                                    i[(1, 1)] as f32,
-                                    i[(2, 1)] as f32,
-                                    i[(0, 2)] as f32,
-                                    i[(1, 2)] as f32,
-                                    i[(2, 2)] as f32,
-                                ]),
-                            },
-                            pose: body_pose * lg.pose,
-                            dynamic,
-                            primitive: None,
-                        });
-                    }
-                    (groups, model.joints)
-                }
-            };
-            for g in groups {
-                let mut colliders = Vec::new();
-                let mut local: Vec<GVec> = Vec::new();
-                for (shape_pose, shape) in &g.shapes {
-                    let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
-                        ShapeSource::Primitive(p) => (Box::new(*p), format!("{p:?}"), ColliderShape::Primitive(*p)),
-                        ShapeSource::Mesh { path, scale } => {
-                            let (mesh, closed) = load_mesh(path, *scale).map_err(|e| e.to_string())?;
-                            let verts: Vec<GVec> = mesh.vertices.iter().map(|v| to_glam([v.x, v.y, v.z])).collect();
-                            let col = if g.dynamic {
-                                ColliderShape::ConvexHull(verts)
-                            } else {
-                                ColliderShape::TriMesh(verts, mesh.triangles.clone())
-                            };
-                            let key = format!("mesh {:016x} scale {scale:?} closed {closed}", file_hash(path));
-                            (Box::new(MeshLevelSet::new(mesh, closed, 4.0 * params.seed.radius + offset)), key, col)
-                        }
-                    };
-                    let inner = Offset { base: ls.as_ref(), iso: -offset };
-                    let pts = sample_cached(&format!("{key} inward {offset:e}"), &inner, params);
-                    local.extend(pts.iter().map(|p| {
-                        let q = shape_pose.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
-                        to_glam([q.x, q.y, q.z])
-                    }));
-                    colliders.push((to_pose(shape_pose), collider));
-                    initial_shapes.push((g.pose * shape_pose, ls));
-                }
-                if local.is_empty() {
-                    return Err(format!(
-                        "body `{}` is too thin for its boundary particles: they sit {offset:.4} m inside its surface",
-                        g.name
-                    ));
-                }
-                let pose = to_pose(&g.pose);
-                let index = rigid.add_body(&BodyInit {
-                    colliders,
-                    mass: g.mass,
-                    pose,
-                    dynamic: g.dynamic,
-                    linvel: to_glam(b.linear_velocity),
-                    angvel: to_glam(b.angular_velocity),
-                })?;
-                let body_pts: Vec<Vec3> = local.iter().map(|p| to_sph(*p)).collect();
-                let psi = akinci_psi(&body_pts, kernel, rho0);
-                let world_pts: Vec<Vec3> = local.iter().map(|p| to_sph(pose.transform_point(*p))).collect();
-                let range = src.push(&world_pts, &psi, index as u32);
-                bodies.push(CoupledBody { name: g.name, primitive: g.primitive, dynamic: g.dynamic, range, local });
+            c.add_body(b, &scene.package_paths, src, kernel, rho0, offset, params)?;
+        }
+        Ok(c)
+    }
+
+    /// Adds one body (a primitive, or a URDF's link groups and joints) at its pose, its
+    /// boundary particles appended to `src`; returns the range of its groups in
+    /// `bodies`. On error nothing is added.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_body(
+        &mut self,
+        b: &Body,
+        package_paths: &[std::path::PathBuf],
+        src: &mut BoundarySource,
+        kernel: &CubicSpline,
+        rho0: Real,
+        offset: f64,
+        params: &SamplingParams,
+    ) -> Result<Range<usize>, String> {
+        let first = self.bodies.len();
+        let shapes_before = self.initial_shapes.len();
+        let result = self.try_add_body(b, package_paths, src, kernel, rho0, offset, params);
+        if result.is_err() {
+            self.remove_groups(first..self.bodies.len(), src);
+            self.initial_shapes.truncate(shapes_before);
+        }
+        result.map(|()| first..self.bodies.len())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn try_add_body(
+        &mut self,
+        b: &Body,
+        package_paths: &[std::path::PathBuf],
+        src: &mut BoundarySource,
+        kernel: &CubicSpline,
+        rho0: Real,
+        offset: f64,
+        params: &SamplingParams,
+    ) -> Result<(), String> {
+        let body_pose = crate::assets::pose(b.position, b.rpy);
+        let first = self.bodies.len();
+        let (groups, joints) = match &b.source {
+            BodySource::Primitive { shape, mass } => (
+                vec![Group {
+                    name: b.name.clone(),
+                    shapes: vec![(Isometry3::identity(), ShapeSource::Primitive(*shape))],
+                    mass: MassSpec::Density((*mass / shape.volume()) as f32),
+                    pose: body_pose,
+                    dynamic: b.dynamic,
+                    primitive: Some(*shape),
+                }],
+                Vec::new(),
+            ),
+            BodySource::Urdf { path, fixed_root } => {
+                let model = load_robot(path, package_paths).map_err(|e| e.to_string())?;
+                urdf_groups(b, &model, *fixed_root, &path.display().to_string(), body_pose)?
             }
-            for j in joints {
-                let frame = |anchor: &nalgebra::Vector3<f64>, axis: &nalgebra::Vector3<f64>| {
-                    let ax = to_glam([axis.x, axis.y, axis.z]).normalize();
-                    Pose::from_parts(to_glam([anchor.x, anchor.y, anchor.z]), Rotation::from_rotation_arc(GVec::X, ax))
+            BodySource::UrdfText { text, label, fixed_root } => {
+                let dir = package_paths.first().map_or(std::path::Path::new("."), |p| p.as_path());
+                let model = load_robot_text(text, label, dir, package_paths).map_err(|e| e.to_string())?;
+                urdf_groups(b, &model, *fixed_root, label, body_pose)?
+            }
+        };
+        for g in groups {
+            let mut colliders = Vec::new();
+            let mut local: Vec<GVec> = Vec::new();
+            let mut shapes = Vec::new();
+            for (shape_pose, shape) in &g.shapes {
+                let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
+                    ShapeSource::Primitive(p) => (Box::new(*p), format!("{p:?}"), ColliderShape::Primitive(*p)),
+                    ShapeSource::Mesh { path, scale } => {
+                        let (mesh, closed) = load_mesh(path, *scale).map_err(|e| e.to_string())?;
+                        let verts: Vec<GVec> = mesh.vertices.iter().map(|v| to_glam([v.x, v.y, v.z])).collect();
+                        let col = if g.dynamic {
+                            ColliderShape::ConvexHull(verts)
+                        } else {
+                            ColliderShape::TriMesh(verts, mesh.triangles.clone())
+                        };
+                        let key = format!("mesh {:016x} scale {scale:?} closed {closed}", file_hash(path));
+                        (Box::new(MeshLevelSet::new(mesh, closed, 4.0 * params.seed.radius + offset)), key, col)
+                    }
                 };
-                let (revolute, limits) = match j.kind {
-                    JointKind::Revolute { limits } => (true, limits),
-                    JointKind::Prismatic { limits } => (false, Some(limits)),
-                };
-                rigid.add_joint(
-                    first + j.parent,
-                    first + j.child,
-                    revolute,
-                    frame(&j.anchor_in_parent, &j.axis_in_parent),
-                    frame(&j.anchor_in_child, &j.axis_in_child),
-                    limits.map(|l| [l[0] as f32, l[1] as f32]),
-                );
+                let inner = Offset { base: ls.as_ref(), iso: -offset };
+                let pts = sample_cached(&format!("{key} inward {offset:e}"), &inner, params);
+                local.extend(pts.iter().map(|p| {
+                    let q = shape_pose.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
+                    to_glam([q.x, q.y, q.z])
+                }));
+                colliders.push((to_pose(shape_pose), collider));
+                shapes.push((g.pose * shape_pose, ls));
+            }
+            if local.is_empty() {
+                return Err(format!(
+                    "body `{}` is too thin for its boundary particles: they sit {offset:.4} m inside its surface",
+                    g.name
+                ));
+            }
+            let pose = to_pose(&g.pose);
+            let index = self.rigid.add_body(&BodyInit {
+                colliders,
+                mass: g.mass,
+                pose,
+                dynamic: g.dynamic,
+                linvel: to_glam(b.linear_velocity),
+                angvel: to_glam(b.angular_velocity),
+            })?;
+            let body_pts: Vec<Vec3> = local.iter().map(|p| to_sph(*p)).collect();
+            let psi = akinci_psi(&body_pts, kernel, rho0);
+            let world_pts: Vec<Vec3> = local.iter().map(|p| to_sph(pose.transform_point(*p))).collect();
+            let range = src.push(&world_pts, &psi, index as u32);
+            self.initial_shapes.extend(shapes.into_iter().map(|(p, ls)| (index, p, ls)));
+            self.bodies.push(CoupledBody { name: g.name, primitive: g.primitive, dynamic: g.dynamic, range, local });
+        }
+        for j in joints {
+            let frame = |anchor: &nalgebra::Vector3<f64>, axis: &nalgebra::Vector3<f64>| {
+                let ax = to_glam([axis.x, axis.y, axis.z]).normalize();
+                Pose::from_parts(to_glam([anchor.x, anchor.y, anchor.z]), Rotation::from_rotation_arc(GVec::X, ax))
+            };
+            let (revolute, limits) = match j.kind {
+                JointKind::Revolute { limits } => (true, limits),
+                JointKind::Prismatic { limits } => (false, Some(limits)),
+            };
+            self.rigid.add_joint(
+                first + j.parent,
+                first + j.child,
+                revolute,
+                frame(&j.anchor_in_parent, &j.axis_in_parent),
+                frame(&j.anchor_in_child, &j.axis_in_child),
+                limits.map(|l| [l[0] as f32, l[1] as f32]),
+            );
+        }
+        Ok(())
+    }
+
+    /// Removes the groups `groups` (one body's, contiguous) from rapier, the coupling and
+    /// `src`; later groups move down, their boundary particles renumbered.
+    pub fn remove_groups(&mut self, groups: Range<usize>, src: &mut BoundarySource) {
+        if groups.is_empty() {
+            return;
+        }
+        let n = groups.len();
+        let first_particle = self.bodies[groups.start].range.start;
+        let end_particle = self.bodies[groups.end - 1].range.end;
+        let removed = end_particle - first_particle;
+        src.x.drain(first_particle..end_particle);
+        src.v.drain(first_particle..end_particle);
+        src.psi.drain(first_particle..end_particle);
+        src.body.drain(first_particle..end_particle);
+        for id in src.body.iter_mut() {
+            if *id != crate::sph::boundary_akinci2012::STATIC && *id as usize >= groups.end {
+                *id -= n as u32;
             }
         }
-        Ok(Coupling { rigid, bodies, initial_shapes })
+        for i in groups.clone().rev() {
+            self.rigid.remove_body(i);
+        }
+        self.bodies.drain(groups.clone());
+        for b in &mut self.bodies[groups.start..] {
+            b.range = b.range.start - removed..b.range.end - removed;
+        }
+        self.initial_shapes.retain(|(g, _, _)| !groups.contains(g));
+        for (g, _, _) in &mut self.initial_shapes {
+            if *g >= groups.end {
+                *g -= n;
+            }
+        }
     }
 
     /// Whether `p` lies inside a body at its initial pose, or within `margin` of it.
     pub fn occupied(&self, p: &nalgebra::Vector3<f64>, margin: f64) -> bool {
-        self.initial_shapes.iter().any(|(pose, ls)| {
+        self.occupied_by(0..self.bodies.len(), p, margin)
+    }
+
+    /// [`Self::occupied`] for the groups `groups` alone (a body just spawned).
+    pub fn occupied_by(&self, groups: Range<usize>, p: &nalgebra::Vector3<f64>, margin: f64) -> bool {
+        self.initial_shapes.iter().filter(|(g, _, _)| groups.contains(g)).any(|(_, pose, ls)| {
             let q = pose.inverse_transform_point(&nalgebra::Point3::from(*p));
             ls.phi(&q.coords) < margin
         })
@@ -258,6 +357,46 @@ impl Coupling {
         }
         if moved {
             w.rebuild_boundary();
+        }
+    }
+
+    /// Moves the groups `groups` (one body's) rigidly so that group `root` gets `pose`,
+    /// with `linvel` at root's centre of mass and `angvel` for all of them (the
+    /// velocities only where a group is dynamic); their boundary particles follow,
+    /// static ones included. The caller re-sorts the boundary (`FluidWorld::edited`).
+    pub fn place(
+        &mut self,
+        groups: Range<usize>,
+        root: usize,
+        pose: &Isometry3<f64>,
+        linvel: [f64; 3],
+        angvel: [f64; 3],
+        w: &mut FluidWorld,
+    ) {
+        let delta = to_pose(pose) * self.rigid.body(root).position().inverse();
+        let (v, omega) = (to_glam(linvel), to_glam(angvel));
+        for i in groups.clone() {
+            let rb = self.rigid.body_mut(i);
+            let p = delta * *rb.position();
+            rb.set_position(p, true);
+        }
+        let com_root = self.rigid.body(root).center_of_mass();
+        for i in groups {
+            let dynamic = self.bodies[i].dynamic;
+            let rb = self.rigid.body_mut(i);
+            let com = rb.center_of_mass();
+            if dynamic {
+                rb.set_linvel(v + omega.cross(com - com_root), true);
+                rb.set_angvel(omega, true);
+            }
+            let (pose, lv, av) = (*rb.position(), rb.linvel(), rb.angvel());
+            let b = &self.bodies[i];
+            for (k, p) in b.range.clone().zip(&b.local) {
+                let x = pose.transform_point(*p);
+                w.boundary_source.x[k] = to_sph(x);
+                w.boundary_source.v[k] = if dynamic { to_sph(lv + av.cross(x - com)) } else { Vec3::zeros() };
+            }
+            w.body_com[i] = to_sph(com);
         }
     }
 

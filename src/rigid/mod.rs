@@ -152,6 +152,18 @@ impl RigidWorld {
         self.world.impulse_joints.insert(h1, h2, j.build(), true);
     }
 
+    /// Removes the body at `index` with its colliders and joints; later bodies move
+    /// down one index.
+    pub fn remove_body(&mut self, index: usize) {
+        let h = self.handles.remove(index);
+        self.world.remove_body(h);
+    }
+
+    /// The body at `index`, to move it.
+    pub fn body_mut(&mut self, index: usize) -> &mut RigidBody {
+        &mut self.world.bodies[self.handles[index]]
+    }
+
     /// The body at `index`.
     pub fn body(&self, index: usize) -> &RigidBody {
         &self.world.bodies[self.handles[index]]

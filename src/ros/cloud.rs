@@ -60,6 +60,8 @@ pub struct PointCloud2 {
     pub is_bigendian: bool,
     pub point_step: u32,
     pub row_step: u32,
+    /// As one CDR byte sequence (serde's default would write it byte by byte).
+    #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
     pub is_dense: bool,
 }

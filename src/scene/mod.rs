@@ -138,6 +138,25 @@ pub enum BodySource {
         path: std::path::PathBuf,
         fixed_root: bool,
     },
+    /// URDF text (a spawn request's), named `label` in messages; relative mesh paths
+    /// resolve against the scene's folder and package paths.
+    UrdfText {
+        text: std::sync::Arc<str>,
+        label: String,
+        fixed_root: bool,
+    },
+}
+
+/// Whether `name` can name a body: it becomes a TF frame and `BODY/LINK` names its
+/// links' frames, so letters, digits, `_`, `-` and `.` only.
+pub fn check_entity_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("a body's name must not be empty".into());
+    }
+    match name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))) {
+        Some(c) => Err(format!("`{name}` contains `{c}`: a body's name is letters, digits, `_`, `-` and `.` only")),
+        None => Ok(()),
+    }
 }
 
 /// A validated rigid body.
@@ -505,9 +524,10 @@ fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, Scen
     let mut bodies: Vec<Body> = Vec::new();
     for (i, b) in raw.bodies.iter().enumerate() {
         let f = format!("bodies[{i}]");
-        if bodies.iter().any(|o| o.name == b.name) || b.name.is_empty() {
-            return Err(c.err(format!("{f}.name"), format!("`{}` is empty or used by another body", b.name)));
+        if bodies.iter().any(|o| o.name == b.name) {
+            return Err(c.err(format!("{f}.name"), format!("`{}` is used by another body", b.name)));
         }
+        check_entity_name(&b.name).map_err(|why| c.err(format!("{f}.name"), why))?;
         let dir = Path::new(file).parent().unwrap_or(Path::new("."));
         let source = match (&b.shape, &b.urdf) {
             (Some(shape), None) => {

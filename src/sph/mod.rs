@@ -255,6 +255,31 @@ impl FluidWorld {
         count
     }
 
+    /// Brings the world up to date after bodies were added, removed or placed by hand
+    /// (between steps): fluid particles for which `remove` holds are taken out (where a
+    /// body was spawned), the per-body arrays are sized to `body_moves` (one entry per
+    /// body), the boundary is re-sorted, and every particle gets a fresh neighbour
+    /// list, density and (under individual steps) a force pass in the coming step.
+    /// Returns the number of fluid particles removed.
+    pub fn edited(&mut self, body_moves: Vec<bool>, remove: &(dyn Fn(&Vec3) -> bool + Sync)) -> usize {
+        let keep: Vec<u32> =
+            (0..self.fluid.len() as u32).into_par_iter().filter(|&i| !remove(&self.fluid.x[i as usize])).collect();
+        let removed = self.fluid.len() - keep.len();
+        if removed > 0 {
+            self.fluid.permute(&keep);
+        }
+        let n = body_moves.len();
+        self.body_moves = body_moves;
+        self.body_com.resize(n, Vec3::zeros());
+        self.body_forces.resize(n, [nalgebra::Vector3::zeros(); 2]);
+        self.boundary.resort(&self.boundary_source);
+        self.sort_particles();
+        self.update_activity(&|_, _| 0.0, true);
+        self.build_lists();
+        self.compute_densities();
+        removed
+    }
+
     /// Removes particles that left the domain and sorts the rest by cell.
     pub fn sort_particles(&mut self) {
         let (lo, hi) = (self.domain_min, self.domain_max);

@@ -1,0 +1,245 @@
+//! The physics thread of the node: it owns the [`Simulation`], steps it (paced to the
+//! wall clock by `real_time_factor`), runs the jobs the ROS side sends between steps,
+//! and hands frames to the ROS side. Nothing here waits on ROS: a frame the ROS thread
+//! has not taken yet is dropped (and counted), never queued without bound.
+
+use super::cloud::{CloudLayout, PointCloud2};
+use crate::coupling::BodyState;
+use crate::scene::Scene;
+use crate::sim::{SimError, Simulation};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Play, pause or stop (`simulation_interfaces/SimulationState` numbering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunState {
+    Stopped,
+    Playing,
+    Paused,
+}
+
+impl RunState {
+    pub fn code(self) -> u8 {
+        match self {
+            RunState::Stopped => 0,
+            RunState::Playing => 1,
+            RunState::Paused => 2,
+        }
+    }
+}
+
+/// One link group's pose in a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyPose {
+    /// TF frame: the entity's name for its root, `ENTITY/LINK` for other links.
+    pub frame: String,
+    pub entity_root: bool,
+    pub dynamic: bool,
+    pub state: BodyState,
+}
+
+/// What the ROS side publishes at one instant.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    pub t: f64,
+    pub steps: u64,
+    /// Empty when nobody subscribes to the cloud.
+    pub clouds: Vec<PointCloud2>,
+    pub bodies: Vec<BodyPose>,
+    /// The set of bodies or a static body's pose changed since the last frame
+    /// (`/tf_static` is sent again).
+    pub bodies_changed: bool,
+}
+
+/// Settings the ROS side may change while running.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Frames per simulated second.
+    pub publish_rate: f64,
+    /// Simulated seconds per wall second; 0 = as fast as possible.
+    pub real_time_factor: f64,
+    pub layout: CloudLayout,
+}
+
+/// Work for the physics thread, run between two steps.
+pub type Job = Box<dyn FnOnce(&mut Physics) + Send>;
+
+/// The physics thread's state.
+pub struct Physics {
+    pub sim: Simulation,
+    /// The scene as loaded (resets rebuild from it).
+    pub scene: Scene,
+    pub state: RunState,
+    pub settings: Settings,
+    /// The node's parameters (`settings` is derived from them).
+    pub config: super::node::Config,
+    /// The last run error (a blow-up pauses the run).
+    pub last_error: Option<String>,
+    pub quit: bool,
+    next_frame: f64,
+    bodies_changed: bool,
+    /// Wall clock and simulated time when pacing last restarted.
+    pace_origin: (Instant, f64),
+    frames: async_channel::Sender<Frame>,
+    /// Set by the ROS side when the cloud has subscribers.
+    pub want_cloud: Arc<AtomicBool>,
+    /// Frames dropped because the ROS side was still busy with earlier ones.
+    pub dropped: Arc<AtomicU64>,
+}
+
+impl Physics {
+    pub fn new(
+        sim: Simulation,
+        scene: Scene,
+        state: RunState,
+        config: super::node::Config,
+        frames: async_channel::Sender<Frame>,
+        want_cloud: Arc<AtomicBool>,
+    ) -> Physics {
+        let t = sim.t;
+        Physics {
+            sim,
+            scene,
+            state,
+            settings: config.settings(),
+            config,
+            last_error: None,
+            quit: false,
+            next_frame: t,
+            bodies_changed: true,
+            pace_origin: (Instant::now(), t),
+            frames,
+            want_cloud,
+            dropped: Arc::new(AtomicU64::new(0)),
+        }
+    }
+
+    /// Switches play, pause and stop; pacing restarts from now, and a frame shows the
+    /// time it happened at (a paused clock reads the time of the pause).
+    pub fn set_state(&mut self, s: RunState) {
+        self.state = s;
+        self.restart_pacing();
+        self.publish();
+    }
+
+    pub fn restart_pacing(&mut self) {
+        self.pace_origin = (Instant::now(), self.sim.t);
+    }
+
+    /// The next frame is due now (after a reset of time or a new publish rate).
+    pub fn rewind_frames(&mut self) {
+        self.next_frame = self.sim.t;
+    }
+
+    /// The next frame on the grid k / publish_rate after now (a new rate).
+    pub fn regrid_frames(&mut self) {
+        let period = 1.0 / self.settings.publish_rate;
+        // A frame time reached within rounding (t sums many steps) counts as passed.
+        self.next_frame = ((self.sim.t / period + 1e-6).floor() + 1.0) * period;
+    }
+
+    /// Marks the bodies as changed (spawn, delete, reset, a body placed).
+    pub fn bodies_changed(&mut self) {
+        self.bodies_changed = true;
+    }
+
+    /// Replaces the simulation (a reset or a new scene) and publishes its first frame.
+    pub fn replace(&mut self, sim: Simulation) {
+        self.sim = sim;
+        self.next_frame = self.sim.t;
+        self.bodies_changed = true;
+        self.restart_pacing();
+        self.publish();
+    }
+
+    /// One step; a blow-up pauses the run and is kept in `last_error`.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        match self.sim.step(f64::INFINITY) {
+            Ok(_) => Ok(()),
+            Err(e) => {
+                self.last_error = Some(e.to_string());
+                self.state = RunState::Paused;
+                Err(e)
+            }
+        }
+    }
+
+    /// Builds a frame of the current state and offers it to the ROS side.
+    pub fn publish(&mut self) {
+        let clouds = if self.want_cloud.load(Ordering::Relaxed) {
+            self.settings.layout.clouds(&self.sim.world, self.sim.t)
+        } else {
+            Vec::new()
+        };
+        let mut bodies = Vec::new();
+        if let Some(c) = &self.sim.coupling {
+            for (i, b) in c.bodies.iter().enumerate() {
+                bodies.push(BodyPose {
+                    frame: b.name.clone(),
+                    entity_root: !b.name.contains('/'),
+                    dynamic: b.dynamic,
+                    state: c.state(i),
+                });
+            }
+        }
+        let frame =
+            Frame { t: self.sim.t, steps: self.sim.steps, clouds, bodies, bodies_changed: self.bodies_changed };
+        match self.frames.try_send(frame) {
+            Ok(()) => self.bodies_changed = false,
+            Err(async_channel::TrySendError::Full(_)) => {
+                self.dropped.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(async_channel::TrySendError::Closed(_)) => self.quit = true,
+        }
+        self.regrid_frames();
+    }
+
+    /// Runs until a job sets `quit` or the ROS side goes away.
+    pub fn run(mut self, jobs: std::sync::mpsc::Receiver<Job>) {
+        self.publish();
+        loop {
+            let playing = self.state == RunState::Playing;
+            // Paused: wait for work, waking now and then to notice a closed channel.
+            let first = if playing {
+                jobs.try_recv().ok()
+            } else {
+                match jobs.recv_timeout(Duration::from_millis(200)) {
+                    Ok(j) => Some(j),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => None,
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return,
+                }
+            };
+            if let Some(job) = first {
+                job(&mut self);
+                while let Ok(job) = jobs.try_recv() {
+                    job(&mut self);
+                }
+            }
+            if self.quit {
+                return;
+            }
+            if self.state != RunState::Playing {
+                continue;
+            }
+            let rtf = self.settings.real_time_factor;
+            if rtf > 0.0 {
+                let (wall0, t0) = self.pace_origin;
+                let due = wall0 + Duration::from_secs_f64(((self.sim.t - t0) / rtf).max(0.0));
+                let now = Instant::now();
+                if due > now {
+                    // Ahead of the wall clock: wait in slices so jobs are still served.
+                    std::thread::sleep((due - now).min(Duration::from_millis(20)));
+                    continue;
+                }
+            }
+            if self.step().is_err() {
+                self.publish();
+                continue;
+            }
+            if self.sim.t >= self.next_frame - 1e-6 / self.settings.publish_rate {
+                self.publish();
+            }
+        }
+    }
+}

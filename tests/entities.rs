@@ -1,0 +1,85 @@
+//! Bodies spawned, deleted and placed while a scene runs (what the node's services do),
+//! without ROS: the world stays consistent and a refused edit changes nothing.
+
+mod common;
+use common::repo_path;
+use fluidrig::entities::EditError;
+use fluidrig::scene::{Body, BodySource, Scene};
+use fluidrig::sim::Simulation;
+use std::sync::Arc;
+
+const CUBE: &str = r#"<robot name="cube"><link name="base">
+  <inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+  <collision><geometry><box size="0.05 0.05 0.05"/></geometry></collision></link></robot>"#;
+
+fn body(name: &str, text: &str, at: [f64; 3]) -> Body {
+    Body {
+        name: name.into(),
+        source: BodySource::UrdfText { text: Arc::from(text), label: format!("test `{name}`"), fixed_root: false },
+        position: at,
+        rpy: [0.0; 3],
+        dynamic: true,
+        linear_velocity: [0.0; 3],
+        angular_velocity: [0.0; 3],
+    }
+}
+
+fn sim() -> Simulation {
+    let scene = Scene::load(&repo_path("config/scenes/ros_test_tank.yaml")).expect("scene");
+    Simulation::new_editable(&scene).expect("builds")
+}
+
+#[test]
+fn spawn_delete_and_place_keep_the_world_consistent() {
+    let mut s = sim();
+    let names = |s: &Simulation| s.entities().into_iter().map(|e| e.name).collect::<Vec<_>>();
+    assert_eq!(names(&s), ["box", "pillar"]);
+    let (n0, b0) = (s.world.fluid.len(), s.world.boundary.len());
+
+    // Into the middle of the water block (z 0.1..0.2): the fluid there makes way.
+    let removed = s.spawn(body("cube", CUBE, [0.07, 0.1, 0.15])).expect("spawns");
+    // A 5 cm cube with half a spacing (1 cm) of margin takes (5+2)^3 / 2^3 ~ 43 lattice
+    // sites of 2 cm at most, and at least the 2^3 sites wholly inside it.
+    assert!((8..=64).contains(&removed), "fluid removed by the spawn: {removed}");
+    assert_eq!(s.world.fluid.len(), n0 - removed);
+    assert_eq!(names(&s), ["box", "pillar", "cube"]);
+    let added = s.world.boundary.len() - b0;
+    assert!(added > 0 && s.world.body_forces.len() == 3 && s.world.body_moves == [true, false, true]);
+    for _ in 0..50 {
+        s.step(f64::INFINITY).expect("steps with the spawned body");
+    }
+    let st = s.entity_state("cube").expect("state");
+    assert!(st.position_m.iter().all(|x| x.is_finite()));
+
+    // Refused edits change nothing.
+    let hash = s.state_hash();
+    assert_eq!(s.spawn(body("cube", CUBE, [0.1, 0.1, 0.3])), Err(EditError::NameTaken("cube".into())));
+    assert!(matches!(s.spawn(body("bad", "<robot name='x'><link", [0.1, 0.1, 0.3])), Err(EditError::Parse(_))));
+    assert!(matches!(s.spawn(body("far", CUBE, [0.1, 0.1, 3.0])), Err(EditError::BadPose(_))));
+    assert!(matches!(s.spawn(body("a/b", CUBE, [0.1, 0.1, 0.3])), Err(EditError::BadName(_))));
+    assert_eq!(s.delete("nope"), Err(EditError::NotFound("nope".into())));
+    assert_eq!(s.state_hash(), hash);
+    assert_eq!(names(&s), ["box", "pillar", "cube"]);
+
+    // Deleting the box (first) renumbers the others' particles; the cube still moves.
+    s.delete("box").expect("deletes");
+    assert_eq!(names(&s), ["pillar", "cube"]);
+    assert_eq!(s.world.body_moves, [false, true]);
+    let c = s.coupling.as_ref().expect("coupling");
+    let src = &s.world.boundary_source;
+    for (i, b) in c.bodies.iter().enumerate() {
+        assert!(src.body[b.range.clone()].iter().all(|&id| id as usize == i), "particles of `{}` renumbered", b.name);
+    }
+
+    // Place the cube above the water, falling: it is where it was put, then falls.
+    let pose = nalgebra::Isometry3::translation(0.2, 0.1, 0.3);
+    s.set_entity_state("cube", &pose, [0.0, 0.0, -0.5], [0.0; 3]).expect("placed");
+    let st = s.entity_state("cube").expect("state");
+    assert!((st.position_m[2] - 0.3).abs() < 1e-6 && (st.linear_velocity_m_s[2] + 0.5).abs() < 1e-6);
+    for _ in 0..100 {
+        s.step(f64::INFINITY).expect("steps");
+    }
+    // 100 steps of 0.2 ms at -0.5 m/s under gravity: 1.0 cm + 0.2 cm down (no water there).
+    let z = s.entity_state("cube").expect("state").position_m[2];
+    assert!((z - (0.3 - 0.5 * 0.02 - 0.5 * 9.81 * 0.02 * 0.02)).abs() < 1e-3, "cube fell to {z}");
+}

@@ -1,0 +1,394 @@
+"""A real rclpy client against a running `fluidrig run config/scenes/ros_test_tank.yaml`.
+
+Run by tests/ros/node_test.sh inside a private network namespace. Every check raises
+with what it expected and what it saw; the script exits non-zero on the first failure.
+
+    python node_client.py full  N_FLUID DT     # topics, services, parameters
+    python node_client.py names NAMESPACE NODE # remapped names only
+"""
+
+import sys
+import time
+import threading
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, DurabilityPolicy, ReliabilityPolicy, HistoryPolicy
+from rclpy.parameter import Parameter
+from rclpy.executors import MultiThreadedExecutor
+
+from sensor_msgs.msg import PointCloud2
+from geometry_msgs.msg import PoseArray
+from tf2_msgs.msg import TFMessage
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Empty, SetBool
+from rcl_interfaces.srv import ListParameters, GetParameters, SetParameters
+from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
+from simulation_interfaces.srv import (
+    DeleteEntity, GetEntities, GetEntityState, GetSimulationState, GetSimulatorFeatures,
+    ResetSimulation, SetEntityState, SetSimulationState, SpawnEntity, StepSimulation,
+)
+
+FLOATER_URDF = """<?xml version="1.0"?>
+<robot name="floater">
+  <link name="base">
+    <inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.05 0.05 0.05"/></geometry></collision>
+  </link>
+</robot>
+"""
+
+
+def check(cond, what):
+    if not cond:
+        raise AssertionError(what)
+    print("ok:", what.split("\n")[0][:110], flush=True)
+
+
+def stamp(h):
+    return h.stamp.sec + 1e-9 * h.stamp.nanosec
+
+
+class Client(Node):
+    def __init__(self, ns="", node="fluidrig"):
+        super().__init__("fluidrig_test_client")
+        self.lock = threading.Lock()
+        self.clouds, self.poses, self.tf, self.tf_static, self.clock = [], [], [], [], []
+        base = ns.rstrip("/")
+        self.prefix = f"{base}/{node}"
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+        self.create_subscription(PointCloud2, f"{base}/fluid/particles", lambda m: self.add(self.clouds, m), reliable)
+        self.create_subscription(PoseArray, f"{base}/rigid/poses", lambda m: self.add(self.poses, m), reliable)
+        self.create_subscription(TFMessage, "/tf", lambda m: self.add(self.tf, m), reliable)
+        self.create_subscription(TFMessage, "/tf_static", lambda m: self.add(self.tf_static, m), latched)
+        self.create_subscription(Clock, "/clock", lambda m: self.add(self.clock, m), reliable)
+        self.cli = {}
+        for name, t in [("get_simulator_features", GetSimulatorFeatures), ("spawn_entity", SpawnEntity),
+                        ("delete_entity", DeleteEntity), ("get_entities", GetEntities),
+                        ("get_entity_state", GetEntityState), ("set_entity_state", SetEntityState),
+                        ("reset_simulation", ResetSimulation), ("step_simulation", StepSimulation),
+                        ("get_simulation_state", GetSimulationState), ("set_simulation_state", SetSimulationState),
+                        ("reset", Empty), ("pause", SetBool), ("list_parameters", ListParameters),
+                        ("get_parameters", GetParameters), ("set_parameters", SetParameters)]:
+            self.cli[name] = self.create_client(t, f"{self.prefix}/{name}")
+
+    def add(self, lst, m):
+        with self.lock:
+            lst.append((time.monotonic(), m))
+
+    def call(self, name, req, timeout=30.0):
+        fut = self.cli[name].call_async(req)
+        end = time.monotonic() + timeout
+        while not fut.done():
+            if time.monotonic() > end:
+                raise AssertionError(f"{name}: no answer in {timeout} s")
+            time.sleep(0.01)
+        return fut.result()
+
+    def wait_for(self, what, pred, timeout=30.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self.lock:
+                r = pred()
+            if r:
+                return r
+            time.sleep(0.02)
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def xyz(cloud):
+    names = [f.name for f in cloud.fields]
+    a = np.frombuffer(bytes(cloud.data), dtype=np.float32).reshape(cloud.width, len(names))
+    return names, a
+
+
+def state_name(code):
+    return {0: "stopped", 1: "playing", 2: "paused", 3: "quitting"}.get(code, str(code))
+
+
+def main_full(c, n_fluid, dt):
+    # --- services become available
+    for name, cl in c.cli.items():
+        check(cl.wait_for_service(timeout_sec=30.0), f"service {c.prefix}/{name} is served")
+
+    # --- graph: names and types
+    def topic_types():
+        return dict(c.get_topic_names_and_types())
+    types = c.wait_for("the node's topics in the graph",
+                       lambda: (lambda t: t if all(k in t for k in ["/fluid/particles", "/rigid/poses", "/tf", "/tf_static", "/clock"]) else None)(topic_types()))
+    check(types["/fluid/particles"] == ["sensor_msgs/msg/PointCloud2"], f"/fluid/particles type {types['/fluid/particles']}")
+    check(types["/rigid/poses"] == ["geometry_msgs/msg/PoseArray"], f"/rigid/poses type {types['/rigid/poses']}")
+    check(types["/tf"] == ["tf2_msgs/msg/TFMessage"], f"/tf type {types['/tf']}")
+    check(types["/tf_static"] == ["tf2_msgs/msg/TFMessage"], f"/tf_static type {types['/tf_static']}")
+    # ros2-client's spinner also subscribes to /clock as builtin_interfaces/msg/Time (a
+    # known quirk of ros2-client 0.12); the node's own publisher is rosgraph_msgs/Clock.
+    check("rosgraph_msgs/msg/Clock" in types["/clock"], f"/clock carries rosgraph_msgs/msg/Clock: {types['/clock']}")
+    pubs = c.get_publishers_info_by_topic("/clock")
+    check(all(p.topic_type == "rosgraph_msgs/msg/Clock" for p in pubs) and len(pubs) == 1,
+          f"/clock has one publisher, of rosgraph_msgs/msg/Clock: {[p.topic_type for p in pubs]}")
+    srv = dict(c.get_service_names_and_types())
+    check(srv.get(f"{c.prefix}/spawn_entity") == ["simulation_interfaces/srv/SpawnEntity"],
+          f"spawn_entity type {srv.get(c.prefix + '/spawn_entity')}")
+    check(srv.get(f"{c.prefix}/pause") == ["std_srvs/srv/SetBool"], "pause is std_srvs/SetBool")
+
+    # --- the node starts paused (start_paused:=true); play, then the cloud: count,
+    # fields, the fluid falls under gravity
+    r = c.call("get_simulation_state", GetSimulationState.Request())
+    check(r.state.state == SimulationState.STATE_PAUSED, f"start_paused:=true starts paused: {state_name(r.state.state)}")
+    r = c.call("set_simulation_state", SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PLAYING)))
+    check(r.result.result == Result.RESULT_OK, f"play: {r.result.error_message}")
+    first = c.wait_for("a first cloud", lambda: c.clouds[0][1] if c.clouds else None)
+    names, a = xyz(first)
+    check(names == ["x", "y", "z", "speed"], f"cloud fields {names}")
+    check(first.width == n_fluid and first.height == 1, f"cloud has the scene's {n_fluid} particles: {first.width}")
+    check(first.header.frame_id == "world", f"cloud frame {first.header.frame_id}")
+    t0 = stamp(first.header)
+    check(t0 < 0.1, f"the first cloud comes early in the fall: t = {t0:.3f} s")
+    z0 = float(a[:, 2].mean())
+    # Free fall: before the lowest layer reaches the floor (0.1 m below it, at 0.14 s) the
+    # block's mean height falls by g t^2 / 2 (internal pressure forces cancel); wall
+    # friction on its sides slows it a little, hence 15 %.
+    later = c.wait_for("a cloud 0.06-0.12 s after the first",
+                       lambda: next((m for _, m in c.clouds if 0.06 <= stamp(m.header) - t0 <= 0.12), None))
+    t1 = stamp(later.header)
+    z1 = float(xyz(later)[1][:, 2].mean())
+    v0 = float(a[:, 3].mean())
+    drop_expected = v0 * (t1 - t0) + 0.5 * 9.81 * (t1 - t0) ** 2
+    check(abs((z0 - z1) - drop_expected) <= 0.15 * drop_expected,
+          f"the fluid falls: mean z {z0:.4f} -> {z1:.4f} m in {t1 - t0:.3f} s (free fall {drop_expected:.4f} m)")
+
+    # --- clock monotonic, cloud stamps among clock stamps
+    c.wait_for("clock messages", lambda: len(c.clock) > 5)
+    with c.lock:
+        clocks = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in c.clock]
+        cloud_stamps = [stamp(m.header) for _, m in c.clouds]
+    check(all(b >= a_ for a_, b in zip(clocks, clocks[1:])), f"/clock is monotonic over {len(clocks)} messages")
+    clock_set = set(round(x, 9) for x in clocks)
+    matched = sum(round(s, 9) in clock_set for s in cloud_stamps)
+    check(matched >= len(cloud_stamps) - 2, f"cloud stamps are /clock times ({matched} of {len(cloud_stamps)})")
+
+    # --- poses and TF
+    pa = c.wait_for("poses", lambda: c.poses[-1][1] if c.poses else None)
+    check(len(pa.poses) == 2 and pa.header.frame_id == "world", f"rigid/poses has box and pillar: {len(pa.poses)}")
+    tf_children = c.wait_for("tf for box", lambda: {t.child_frame_id for _, m in c.tf for t in m.transforms} or None)
+    check("box" in tf_children, f"/tf has the box: {tf_children}")
+    st = c.wait_for("tf_static", lambda: c.tf_static[-1][1] if c.tf_static else None)
+    check([t.child_frame_id for t in st.transforms] == ["pillar"], f"/tf_static has the pillar")
+    check(abs(st.transforms[0].transform.translation.x - 0.27) < 1e-6, "the pillar's static transform is where the scene puts it")
+
+    # --- features and entities
+    f = c.call("get_simulator_features", GetSimulatorFeatures.Request()).features
+    for feat in [SimulatorFeatures.SPAWNING, SimulatorFeatures.DELETING, SimulatorFeatures.STEP_SIMULATION_MULTIPLE,
+                 SimulatorFeatures.SIMULATION_RESET, SimulatorFeatures.ENTITY_STATE_SETTING]:
+        check(feat in f.features, f"feature {feat} offered")
+    check(list(f.spawn_formats) == ["urdf"], "spawn format urdf")
+    r = c.call("get_entities", GetEntities.Request())
+    check(r.result.result == Result.RESULT_OK and list(r.entities) == ["box", "pillar"], f"entities {list(r.entities)}")
+    req = GetEntities.Request()
+    req.filters.filter = "^b"
+    r = c.call("get_entities", req)
+    check(list(r.entities) == ["box"], f"regex filter ^b: {list(r.entities)}")
+
+    # --- spawn a URDF string; it appears in poses and moves
+    req = SpawnEntity.Request()
+    req.name = "floater"
+    req.resource_string = FLOATER_URDF
+    req.initial_pose.pose.position.x, req.initial_pose.pose.position.y, req.initial_pose.pose.position.z = 0.07, 0.1, 0.33
+    r = c.call("spawn_entity", req)
+    check(r.result.result == Result.RESULT_OK and r.entity_name == "floater", f"spawn floater: {r.result.error_message}")
+    t_spawn = time.monotonic()
+    p3 = c.wait_for("poses with the floater", lambda: [m for tm, m in c.poses if tm > t_spawn and len(m.poses) == 3] or None)
+    z_a = p3[0].poses[2].position.z
+    p3b = c.wait_for("the floater falling", lambda: next((m for tm, m in c.poses if tm > t_spawn and len(m.poses) == 3
+                                                             and m.poses[2].position.z < z_a - 0.01), None))
+    check(p3b.poses[2].position.z < z_a - 0.01, f"the floater moves: z {z_a:.3f} -> {p3b.poses[2].position.z:.3f}")
+    r = c.call("get_entities", GetEntities.Request())
+    check(list(r.entities) == ["box", "pillar", "floater"], f"entities after spawn {list(r.entities)}")
+    r = c.call("spawn_entity", req)
+    check(r.result.result == SpawnEntity.Response.NAME_NOT_UNIQUE, f"same name again: NAME_NOT_UNIQUE ({r.result.error_message})")
+    req.allow_renaming = True
+    req.initial_pose.pose.position.x = 0.2
+    r = c.call("spawn_entity", req)
+    check(r.result.result == Result.RESULT_OK and r.entity_name == "floater_1", f"renamed spawn: {r.entity_name}")
+
+    bad = SpawnEntity.Request()
+    bad.name = "broken"
+    bad.resource_string = "<robot name='x'><link name='a'><collision><geometry><box size='1 2'/></geometry></collision></link>"
+    r = c.call("spawn_entity", bad)
+    check(r.result.result == SpawnEntity.Response.RESOURCE_PARSE_ERROR and r.result.error_message,
+          f"broken URDF: RESOURCE_PARSE_ERROR: {r.result.error_message}")
+    bad.resource_string = FLOATER_URDF
+    bad.initial_pose.pose.position.z = 5.0
+    r = c.call("spawn_entity", bad)
+    check(r.result.result == SpawnEntity.Response.INVALID_POSE, f"outside the tank: INVALID_POSE: {r.result.error_message}")
+    bad.initial_pose.pose.position.z = 0.3
+    bad.resource_string, bad.uri = "", ""
+    r = c.call("spawn_entity", bad)
+    check(r.result.result == SpawnEntity.Response.NO_RESOURCE, f"no resource: NO_RESOURCE: {r.result.error_message}")
+    r = c.call("get_simulation_state", GetSimulationState.Request())
+    check(r.state.state == SimulationState.STATE_PLAYING, "the node is still up and playing after bad requests")
+
+    r = c.call("delete_entity", DeleteEntity.Request(entity="nope"))
+    check(r.result.result == Result.RESULT_NOT_FOUND and "nope" in r.result.error_message,
+          f"delete unknown: NOT_FOUND: {r.result.error_message}")
+    r = c.call("delete_entity", DeleteEntity.Request(entity="floater_1"))
+    check(r.result.result == Result.RESULT_OK, "delete floater_1")
+    r = c.call("get_entities", GetEntities.Request())
+    check(list(r.entities) == ["box", "pillar", "floater"], f"entities after delete {list(r.entities)}")
+
+    # --- step while playing, pause, step N
+    r = c.call("step_simulation", StepSimulation.Request(steps=5))
+    check(r.result.result == Result.RESULT_INCORRECT_STATE, f"step while playing: INCORRECT_STATE: {r.result.error_message}")
+    r = c.call("set_simulation_state", SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PAUSED)))
+    check(r.result.result == Result.RESULT_OK, "pause")
+    r = c.call("set_simulation_state", SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PAUSED)))
+    check(r.result.result == SetSimulationState.Response.ALREADY_IN_TARGET_STATE, "pause again: ALREADY_IN_TARGET_STATE")
+    r = c.call("get_simulation_state", GetSimulationState.Request())
+    check(r.state.state == SimulationState.STATE_PAUSED, f"state {state_name(r.state.state)}")
+    time.sleep(0.5)
+    with c.lock:
+        t_before = c.clock[-1][1].clock
+        n_clock = len(c.clock)
+    t_before = t_before.sec + 1e-9 * t_before.nanosec
+    time.sleep(0.5)
+    with c.lock:
+        check(len(c.clock) == n_clock, "no clock ticks while paused")
+    t_call = time.monotonic()
+    r = c.call("step_simulation", StepSimulation.Request(steps=25))
+    check(r.result.result == Result.RESULT_OK, f"step 25: {r.result.error_message}")
+    after = c.wait_for("the clock after stepping", lambda: next((m for tm, m in reversed(c.clock) if tm > t_call), None))
+    t_after = after.clock.sec + 1e-9 * after.clock.nanosec
+    # Constant steps of dt: 25 steps are 25 dt, to the clock's nanosecond rounding.
+    check(abs((t_after - t_before) - 25 * dt) < 2e-9 * 25 + 1e-9,
+          f"25 steps advance the clock by 25 dt = {25 * dt:.6f} s: {t_after - t_before:.9f}")
+
+    # --- entity state get and set
+    r = c.call("get_entity_state", GetEntityState.Request(entity="box"))
+    check(r.result.result == Result.RESULT_OK and r.state.header.frame_id == "world", "get_entity_state box")
+    s = SetEntityState.Request(entity="box")
+    s.state.pose.position.x, s.state.pose.position.y, s.state.pose.position.z = 0.2, 0.08, 0.3
+    s.state.pose.orientation.w = 1.0
+    s.state.twist.linear.z = -0.5
+    r = c.call("set_entity_state", s)
+    check(r.result.result == Result.RESULT_OK, f"set_entity_state box: {r.result.error_message}")
+    r = c.call("get_entity_state", GetEntityState.Request(entity="box"))
+    p = r.state.pose.position
+    check(abs(p.x - 0.2) < 1e-5 and abs(p.y - 0.08) < 1e-5 and abs(p.z - 0.3) < 1e-5 and abs(r.state.twist.linear.z + 0.5) < 1e-5,
+          f"the box is where it was put: {p.x:.5f} {p.y:.5f} {p.z:.5f}, vz {r.state.twist.linear.z:.4f}")
+    s.entity = "ghost"
+    r = c.call("set_entity_state", s)
+    check(r.result.result == Result.RESULT_NOT_FOUND, "set_entity_state ghost: NOT_FOUND")
+
+    # --- twenty concurrent calls, each answered for what it asked
+    futs = []
+    for k in range(20):
+        if k % 3 == 0:
+            futs.append(("state", k, c.cli["get_entity_state"].call_async(GetEntityState.Request(entity="box" if k % 2 == 0 else f"nope_{k}"))))
+        elif k % 3 == 1:
+            futs.append(("delete", k, c.cli["delete_entity"].call_async(DeleteEntity.Request(entity=f"missing_{k}"))))
+        else:
+            futs.append(("entities", k, c.cli["get_entities"].call_async(GetEntities.Request())))
+    end = time.monotonic() + 30
+    while not all(f.done() for _, _, f in futs) and time.monotonic() < end:
+        time.sleep(0.01)
+    good = 0
+    for kind, k, f in futs:
+        if not f.done():
+            continue
+        r = f.result()
+        if kind == "state":
+            good += (r.result.result == Result.RESULT_OK) if k % 2 == 0 else (r.result.result == Result.RESULT_NOT_FOUND and f"nope_{k}" in r.result.error_message)
+        elif kind == "delete":
+            good += r.result.result == Result.RESULT_NOT_FOUND and f"missing_{k}" in r.result.error_message
+        else:
+            good += list(r.entities) == ["box", "pillar", "floater"]
+    check(good == 20, f"twenty concurrent calls answered correctly: {good}/20")
+
+    # --- reset: time, state and spawned entities back; the fluid as at the start
+    t_call = time.monotonic()
+    r = c.call("reset_simulation", ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_DEFAULT))
+    check(r.result.result == Result.RESULT_OK, f"reset: {r.result.error_message}")
+    cloud_a = c.wait_for("the cloud after reset", lambda: next((m for tm, m in c.clouds if tm > t_call), None))
+    check(stamp(cloud_a.header) == 0.0, f"after reset the cloud is stamped 0: {stamp(cloud_a.header)}")
+    clk = c.wait_for("the clock after reset", lambda: next((m for tm, m in c.clock if tm > t_call), None))
+    check(clk.clock.sec == 0 and clk.clock.nanosec == 0, "after reset /clock reads 0")
+    r = c.call("get_entities", GetEntities.Request())
+    check(list(r.entities) == ["box", "pillar"], f"reset removed the spawned entity: {list(r.entities)}")
+    a_pts = xyz(cloud_a)[1]
+    check(a_pts.shape[0] == n_fluid and a_pts[:, 2].min() > 0.1 - 1e-6 and a_pts[:, 3].max() == 0.0,
+          f"the fluid is the initial block again (z from {a_pts[:, 2].min():.4f}, at rest)")
+    r = c.call("get_simulation_state", GetSimulationState.Request())
+    check(r.state.state == SimulationState.STATE_PAUSED, "a reset keeps the pause")
+    c.call("step_simulation", StepSimulation.Request(steps=50))
+    t_call = time.monotonic()
+    c.call("reset", Empty.Request())
+    cloud_b = c.wait_for("the cloud after the second reset", lambda: next((m for tm, m in c.clouds if tm > t_call), None))
+    check(bytes(cloud_b.data) == bytes(cloud_a.data), "two resets give the same fluid, bit for bit")
+
+    # --- std_srvs pause
+    r = c.call("pause", SetBool.Request(data=False))
+    check(r.success, f"pause(false) plays: {r.message}")
+    r = c.call("get_simulation_state", GetSimulationState.Request())
+    check(r.state.state == SimulationState.STATE_PLAYING, "playing again")
+
+    # --- parameters
+    names = c.call("list_parameters", ListParameters.Request()).result.names
+    for n in ["scene", "publish_rate", "point_fields", "reliability", "max_points", "oversize", "real_time_factor",
+              "start_paused", "world_frame"]:
+        check(n in names, f"parameter {n} listed")
+    vals = c.call("get_parameters", GetParameters.Request(names=["publish_rate", "point_fields", "reliability"])).values
+    check(vals[0].double_value == 30.0, f"publish_rate reads 30: {vals[0].double_value}")
+    check(list(vals[1].string_array_value) == ["speed"], f"point_fields reads speed: {list(vals[1].string_array_value)}")
+    check(vals[2].string_value == "reliable", "reliability reads reliable")
+    res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("publish_rate", value=5.0).to_parameter_msg()])).results
+    check(res[0].successful, f"set publish_rate 5: {res[0].reason}")
+    res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("publish_rate", value=-1.0).to_parameter_msg()])).results
+    check(not res[0].successful and "publish_rate" in res[0].reason, f"publish_rate -1 refused: {res[0].reason}")
+    res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("reliability", value="best_effort").to_parameter_msg()])).results
+    check(not res[0].successful and "read-only" in res[0].reason, f"reliability is read-only: {res[0].reason}")
+    res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("point_fields", value=["pressure", "density"]).to_parameter_msg()])).results
+    check(res[0].successful, "set point_fields pressure, density")
+    t_set = time.monotonic()
+    got = c.wait_for("three clouds at the new rate", lambda: (lambda l: l if len(l) >= 3 else None)(
+        [m for tm, m in c.clouds if tm > t_set + 0.3]))
+    gaps = [stamp(b.header) - stamp(a_.header) for a_, b in zip(got, got[1:])]
+    check(all(abs(g - 0.2) < 0.2 * 0.05 + 2 * dt for g in gaps[:2]), f"publish_rate 5 takes effect: frames {gaps[:2]} s apart in sim time")
+    check([f.name for f in got[-1].fields] == ["x", "y", "z", "pressure", "density"], "the new point fields arrive")
+    dens = xyz(got[-1])[1][:, 4]
+    check(800 < float(np.median(dens)) < 1200, f"density field reads water: median {float(np.median(dens)):.1f} kg/m^3")
+
+
+def main_names(c):
+    for name in ["spawn_entity", "get_simulation_state"]:
+        check(c.cli[name].wait_for_service(timeout_sec=30.0), f"service {c.prefix}/{name} is served")
+    r = c.call("get_simulation_state", GetSimulationState.Request())
+    check(r.state.state == SimulationState.STATE_PAUSED, "start_paused:=true starts paused")
+    base = c.prefix.rsplit("/", 1)[0]
+    types = c.wait_for("remapped topics", lambda: (lambda t: t if f"{base}/water/cloud" in t else None)(dict(c.get_topic_names_and_types())))
+    check(f"{base}/fluid/particles" not in types, "fluid/particles was remapped away")
+    check(f"{base}/rigid/poses" in types, f"rigid/poses under the namespace {base}")
+
+
+if __name__ == "__main__":
+    mode = sys.argv[1]
+    rclpy.init()
+    if mode == "full":
+        c = Client()
+    else:
+        c = Client(ns=sys.argv[2], node=sys.argv[3])
+    ex = MultiThreadedExecutor(num_threads=2)
+    ex.add_node(c)
+    threading.Thread(target=ex.spin, daemon=True).start()
+    try:
+        if mode == "full":
+            main_full(c, int(sys.argv[2]), float(sys.argv[3]))
+        else:
+            main_names(c)
+        print("ALL CHECKS PASSED", flush=True)
+    finally:
+        ex.shutdown()
+        c.destroy_node()
+        rclpy.try_shutdown()
