@@ -368,7 +368,10 @@ def main_names(c):
     check(r.state.state == SimulationState.STATE_PAUSED, "start_paused:=true starts paused")
     base = c.prefix.rsplit("/", 1)[0]
     types = c.wait_for("remapped topics", lambda: (lambda t: t if f"{base}/water/cloud" in t else None)(dict(c.get_topic_names_and_types())))
-    check(f"{base}/fluid/particles" not in types, "fluid/particles was remapped away")
+    pubs = c.get_publishers_info_by_topic(f"{base}/water/cloud")
+    check([(p.node_name, p.node_namespace, p.topic_type) for p in pubs] == [("water", base, "sensor_msgs/msg/PointCloud2")],
+          f"the cloud is published by node {base}/water on the remapped name: {[(p.node_name, p.node_namespace) for p in pubs]}")
+    check(c.get_publishers_info_by_topic(f"{base}/fluid/particles") == [], "nothing is published on the name remapped away")
     check(f"{base}/rigid/poses" in types, f"rigid/poses under the namespace {base}")
 
 
@@ -381,14 +384,23 @@ if __name__ == "__main__":
         c = Client(ns=sys.argv[2], node=sys.argv[3])
     ex = MultiThreadedExecutor(num_threads=2)
     ex.add_node(c)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    spin = threading.Thread(target=ex.spin, daemon=True)
+    spin.start()
+    code = 1
     try:
         if mode == "full":
             main_full(c, int(sys.argv[2]), float(sys.argv[3]))
         else:
             main_names(c)
         print("ALL CHECKS PASSED", flush=True)
-    finally:
-        ex.shutdown()
-        c.destroy_node()
-        rclpy.try_shutdown()
+        code = 0
+    except Exception:
+        import traceback
+        traceback.print_exc()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # rclpy 9 can abort ("terminate called without an active exception") when the
+    # interpreter exits while the executor's threads wind down; the verdict is already
+    # printed, so leave without running the interpreter's teardown.
+    import os
+    os._exit(code)
