@@ -52,6 +52,10 @@ enum Command {
         /// Worker threads for the physics (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Throughput benchmark: while paused, publish the current frame again this many
+        /// times per wall second.
+        #[arg(long, hide = true)]
+        republish_hz: Option<f64>,
         /// The arguments after `--ros-args` (filled in before parsing).
         #[arg(skip)]
         ros_args: Vec<String>,
@@ -181,6 +185,9 @@ where
         Ok(mut c) => {
             if let Command::Run { ros_args, .. } = &mut c.command {
                 *ros_args = ros;
+            } else if !ros.is_empty() {
+                eprintln!("fluidrig: error: --ros-args applies to `fluidrig run` only");
+                return ExitCode::from(2);
             }
             c
         }
@@ -209,11 +216,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate { scene, duration, report, threads } => simulate(scene, duration, report, threads),
         Command::Check { scene } => check(scene),
-        Command::Run { scene, threads, ros_args } => {
+        Command::Run { scene, threads, republish_hz, ros_args } => {
             if threads == Some(0) {
                 return Err(input_error("--threads: must be at least 1, got 0"));
             }
-            crate::ros::node::run(scene, &ros_args, threads)
+            if republish_hz.is_some_and(|r| !(r > 0.0 && r <= 1000.0)) {
+                return Err(input_error("--republish-hz: must lie in (0, 1000]"));
+            }
+            crate::ros::node::run(scene, &ros_args, threads, republish_hz)
         }
         Command::Sample { input, radius, iterations, relaxation, out, report } => {
             let relaxation = match relaxation {

@@ -402,7 +402,12 @@ pub fn reset(p: &mut Physics, scope_bits: u8) -> Result<(), String> {
 }
 
 /// Runs the node until SIGINT, SIGTERM or SetSimulationState(QUITTING).
-pub fn run(scene_arg: Option<PathBuf>, ros_args: &[String], threads: Option<usize>) -> anyhow::Result<()> {
+pub fn run(
+    scene_arg: Option<PathBuf>,
+    ros_args: &[String],
+    threads: Option<usize>,
+    republish_hz: Option<f64>,
+) -> anyhow::Result<()> {
     let ros = RosArgs::parse(ros_args, NODE_NAME).map_err(|e| crate::cli::input_error(e.to_string()))?;
     let node_name = ros.node_name.clone().unwrap_or_else(|| NODE_NAME.to_string());
     let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
@@ -548,7 +553,10 @@ pub fn run(scene_arg: Option<PathBuf>, ros_args: &[String], threads: Option<usiz
     let want_cloud = Arc::new(AtomicBool::new(false));
     let state = if config.start_paused { RunState::Paused } else { RunState::Playing };
     let physics = Physics::new(sim, scene, state, config.clone(), frames_tx, want_cloud.clone());
-    let dropped = physics.dropped.clone();
+    let mut physics = physics;
+    physics.republish_hz = republish_hz;
+    let (dropped, offered) = (physics.dropped.clone(), physics.offered.clone());
+    let clouds_sent = std::sync::atomic::AtomicU64::new(0);
     let (jobs_tx, jobs_rx) = std::sync::mpsc::channel::<Job>();
     let physics_thread = std::thread::Builder::new()
         .name("physics".into())
@@ -580,8 +588,11 @@ pub fn run(scene_arg: Option<PathBuf>, ros_args: &[String], threads: Option<usiz
             let frame_id = world_frame();
             let header = Header { stamp: Time::from_secs(f.t), frame_id: frame_id.clone() };
             for c in f.clouds {
-                if let Err(e) = cloud_pub.publish(c) {
-                    eprintln!("fluidrig: fluid/particles: {e:?}");
+                match cloud_pub.publish(c) {
+                    Ok(()) => {
+                        clouds_sent.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(e) => eprintln!("fluidrig: fluid/particles: {e:?}"),
                 }
             }
             let poses = f.bodies.iter().filter(|b| b.entity_root).map(|b| to_msg_pose(&b.state)).collect();
@@ -934,9 +945,11 @@ pub fn run(scene_arg: Option<PathBuf>, ros_args: &[String], threads: Option<usiz
     let _ = ph.jobs.send(Box::new(|p: &mut Physics| p.quit = true));
     drop(ph);
     let _ = physics_thread.join();
-    let n = dropped.load(Ordering::Relaxed);
-    if n > 0 {
-        eprintln!("fluidrig: {n} frames were dropped because publishing lagged behind the physics");
-    }
+    eprintln!(
+        "fluidrig: {} frames offered, {} dropped because publishing lagged behind the physics, {} cloud messages sent",
+        offered.load(Ordering::Relaxed),
+        dropped.load(Ordering::Relaxed),
+        clouds_sent.load(Ordering::Relaxed)
+    );
     Ok(())
 }

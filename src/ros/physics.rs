@@ -86,6 +86,11 @@ pub struct Physics {
     pub want_cloud: Arc<AtomicBool>,
     /// Frames dropped because the ROS side was still busy with earlier ones.
     pub dropped: Arc<AtomicU64>,
+    /// Frames offered to the ROS side.
+    pub offered: Arc<AtomicU64>,
+    /// For the throughput benchmark: while not playing, offer the current frame again
+    /// this many times per wall second.
+    pub republish_hz: Option<f64>,
 }
 
 impl Physics {
@@ -112,6 +117,8 @@ impl Physics {
             frames,
             want_cloud,
             dropped: Arc::new(AtomicU64::new(0)),
+            offered: Arc::new(AtomicU64::new(0)),
+            republish_hz: None,
         }
     }
 
@@ -185,6 +192,7 @@ impl Physics {
         }
         let frame =
             Frame { t: self.sim.t, steps: self.sim.steps, clouds, bodies, bodies_changed: self.bodies_changed };
+        self.offered.fetch_add(1, Ordering::Relaxed);
         match self.frames.try_send(frame) {
             Ok(()) => self.bodies_changed = false,
             Err(async_channel::TrySendError::Full(_)) => {
@@ -198,15 +206,27 @@ impl Physics {
     /// Runs until a job sets `quit` or the ROS side goes away.
     pub fn run(mut self, jobs: std::sync::mpsc::Receiver<Job>) {
         self.publish();
+        let mut next_republish = Instant::now();
         loop {
             let playing = self.state == RunState::Playing;
-            // Paused: wait for work, waking now and then to notice a closed channel.
+            // Paused: wait for work, waking now and then to notice a closed channel (and
+            // to offer the frame again for the throughput benchmark).
             let first = if playing {
                 jobs.try_recv().ok()
             } else {
-                match jobs.recv_timeout(Duration::from_millis(200)) {
+                let wait = match self.republish_hz {
+                    Some(_) => next_republish.saturating_duration_since(Instant::now()),
+                    None => Duration::from_millis(200),
+                };
+                match jobs.recv_timeout(wait) {
                     Ok(j) => Some(j),
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => None,
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                        if let Some(hz) = self.republish_hz {
+                            next_republish += Duration::from_secs_f64(1.0 / hz);
+                            self.publish();
+                        }
+                        None
+                    }
                     Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return,
                 }
             };

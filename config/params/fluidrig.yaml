@@ -1,0 +1,14 @@
+# fluidrig's node parameters (all of them, at their defaults). Use with
+#   fluidrig run --ros-args --params-file config/params/fluidrig.yaml
+# `/**` matches the node under any name or namespace.
+/**:
+  ros__parameters:
+    scene: config/scenes/dam_break_floating_body.yaml  # read at start; set it to load another scene
+    publish_rate: 30.0          # frames per simulated second
+    point_fields: [speed]       # extra float32 fields after x, y, z: speed, pressure, density
+    reliability: reliable       # or best_effort (start only)
+    max_points: 100000          # points per PointCloud2 message
+    oversize: split             # split a larger cloud into several messages, or decimate it
+    real_time_factor: 1.0       # 1 paces to the wall clock, 0 runs as fast as it can
+    start_paused: false         # start only
+    world_frame: world
