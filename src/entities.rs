@@ -8,7 +8,7 @@
 //! the next step (fresh neighbour lists and densities).
 
 use crate::assets::AssetError;
-use crate::coupling::{BodyState, Coupling};
+use crate::coupling::{BodySampling, BodyState, Coupling};
 use crate::scene::{check_entity_name, Body, BodySource};
 use crate::sim::{container_walls, sampling_params, Simulation};
 use crate::sph::kernel::CubicSpline;
@@ -121,9 +121,9 @@ impl Simulation {
         let rho0 = self.world.params.rho0;
         let params = sampling_params(&self.scene);
         let coupling = self.coupling.get_or_insert_with(|| Coupling::empty(&self.scene));
-        let groups = coupling
-            .add_body(&body, &self.scene.package_paths, &mut self.world.boundary_source, &kernel, rho0, offset, &params)
-            .map_err(EditError::Failed)?;
+        let how =
+            BodySampling { package_paths: &self.scene.package_paths, kernel: &kernel, rho0, offset, params: &params };
+        let groups = coupling.add_body(&body, &how, &mut self.world.boundary_source).map_err(EditError::Failed)?;
         let moves = coupling.bodies.iter().map(|b| b.dynamic).collect();
         let coupling = &*coupling;
         let removed = self.world.edited(moves, &|p| {

@@ -57,6 +57,17 @@ pub struct CoupledBody {
     pub local: Vec<GVec>,
 }
 
+/// How a body's boundary particles are made: mesh and package folders, the kernel and
+/// rest density for their volumes, the wall offset inward, the sampler's settings.
+#[derive(Clone, Copy)]
+pub struct BodySampling<'a> {
+    pub package_paths: &'a [std::path::PathBuf],
+    pub kernel: &'a CubicSpline,
+    pub rho0: Real,
+    pub offset: f64,
+    pub params: &'a SamplingParams,
+}
+
 /// The rigid world and the bodies' boundary particles.
 pub struct Coupling {
     pub rigid: RigidWorld,
@@ -154,7 +165,8 @@ impl Coupling {
     ) -> Result<Coupling, String> {
         let mut c = Coupling::empty(scene);
         for b in &scene.bodies {
-            c.add_body(b, &scene.package_paths, src, kernel, rho0, offset, params)?;
+            let how = BodySampling { package_paths: &scene.package_paths, kernel, rho0, offset, params };
+            c.add_body(b, &how, src)?;
         }
         Ok(c)
     }
@@ -162,20 +174,15 @@ impl Coupling {
     /// Adds one body (a primitive, or a URDF's link groups and joints) at its pose, its
     /// boundary particles appended to `src`; returns the range of its groups in
     /// `bodies`. On error nothing is added.
-    #[allow(clippy::too_many_arguments)]
     pub fn add_body(
         &mut self,
         b: &Body,
-        package_paths: &[std::path::PathBuf],
+        how: &BodySampling,
         src: &mut BoundarySource,
-        kernel: &CubicSpline,
-        rho0: Real,
-        offset: f64,
-        params: &SamplingParams,
     ) -> Result<Range<usize>, String> {
         let first = self.bodies.len();
         let shapes_before = self.initial_shapes.len();
-        let result = self.try_add_body(b, package_paths, src, kernel, rho0, offset, params);
+        let result = self.try_add_body(b, how, src);
         if result.is_err() {
             self.remove_groups(first..self.bodies.len(), src);
             self.initial_shapes.truncate(shapes_before);
@@ -183,17 +190,13 @@ impl Coupling {
         result.map(|()| first..self.bodies.len())
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn try_add_body(
         &mut self,
         b: &Body,
-        package_paths: &[std::path::PathBuf],
+        how: &BodySampling,
         src: &mut BoundarySource,
-        kernel: &CubicSpline,
-        rho0: Real,
-        offset: f64,
-        params: &SamplingParams,
     ) -> Result<(), String> {
+        let BodySampling { package_paths, kernel, rho0, offset, params } = *how;
         let body_pose = crate::assets::pose(b.position, b.rpy);
         let first = self.bodies.len();
         let (groups, joints) = match &b.source {
