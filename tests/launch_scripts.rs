@@ -41,5 +41,9 @@ fn launch_file_names_files_that_exist() {
         assert!(repo_path(f).is_file(), "{f} exists");
     }
     let rviz = std::fs::read_to_string(repo_path("launch_scripts/fluidrig.rviz")).expect("rviz config");
-    assert!(rviz.contains("Fixed Frame: world") && rviz.contains("Channel Name: speed") && rviz.contains("/fluid/particles"));
+    assert!(
+        rviz.contains("Fixed Frame: world")
+            && rviz.contains("Channel Name: speed")
+            && rviz.contains("/fluid/particles")
+    );
 }

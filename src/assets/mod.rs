@@ -258,7 +258,12 @@ fn finite_pose(file: &str, what: &str, xyz: [f64; 3], rpy: [f64; 3]) -> Result<I
 /// theorem); revolute, continuous and prismatic joints join groups. Floating, planar
 /// and spherical joints are refused with the joint named.
 pub fn load_robot(path: &Path, package_paths: &[PathBuf]) -> Result<RobotModel, AssetError> {
-    load_robot_text(&read_urdf(path)?, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")), package_paths)
+    load_robot_text(
+        &read_urdf(path)?,
+        &path.display().to_string(),
+        path.parent().unwrap_or(Path::new(".")),
+        package_paths,
+    )
 }
 
 /// [`load_robot`] for URDF text (a spawn request's), named `file` in messages, its

@@ -174,12 +174,7 @@ impl Coupling {
     /// Adds one body (a primitive, or a URDF's link groups and joints) at its pose, its
     /// boundary particles appended to `src`; returns the range of its groups in
     /// `bodies`. On error nothing is added.
-    pub fn add_body(
-        &mut self,
-        b: &Body,
-        how: &BodySampling,
-        src: &mut BoundarySource,
-    ) -> Result<Range<usize>, String> {
+    pub fn add_body(&mut self, b: &Body, how: &BodySampling, src: &mut BoundarySource) -> Result<Range<usize>, String> {
         let first = self.bodies.len();
         let shapes_before = self.initial_shapes.len();
         let result = self.try_add_body(b, how, src);
@@ -190,12 +185,7 @@ impl Coupling {
         result.map(|()| first..self.bodies.len())
     }
 
-    fn try_add_body(
-        &mut self,
-        b: &Body,
-        how: &BodySampling,
-        src: &mut BoundarySource,
-    ) -> Result<(), String> {
+    fn try_add_body(&mut self, b: &Body, how: &BodySampling, src: &mut BoundarySource) -> Result<(), String> {
         let BodySampling { package_paths, kernel, rho0, offset, params } = *how;
         let body_pose = crate::assets::pose(b.position, b.rpy);
         let first = self.bodies.len();

@@ -16,8 +16,8 @@ use crate::sim::Simulation;
 use anyhow::{anyhow, Context as _};
 use futures::{FutureExt, StreamExt};
 use ros2_client::{
-    Context, Message, MessageTypeName, Name, NodeName, NodeOptions, ParameterValue, Publisher, Server,
-    ServiceMapping, ServiceTypeName,
+    Context, Message, MessageTypeName, Name, NodeName, NodeOptions, ParameterValue, Publisher, Server, ServiceMapping,
+    ServiceTypeName,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -124,7 +124,9 @@ impl Config {
             "point_fields" => {
                 let names: Vec<String> = match v {
                     ParamValue::StringArray(a) => a.clone(),
-                    ParamValue::String(s) => s.split(',').map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect(),
+                    ParamValue::String(s) => {
+                        s.split(',').map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect()
+                    }
                     _ => return bad("a list of speed, pressure, density"),
                 };
                 let mut out = Vec::new();
@@ -325,7 +327,10 @@ fn spawn_body(req: &SpawnEntityRequest, world: &str) -> Result<Body, SimResult> 
     if !req.entity_namespace.is_empty() {
         return Err(SimResult::err(
             code::NAMESPACE_INVALID,
-            format!("entity_namespace `{}`: fluidrig's entities have no ROS namespaces; leave it empty", req.entity_namespace),
+            format!(
+                "entity_namespace `{}`: fluidrig's entities have no ROS namespaces; leave it empty",
+                req.entity_namespace
+            ),
         ));
     }
     let source = if !req.resource_string.is_empty() {
@@ -335,14 +340,24 @@ fn spawn_body(req: &SpawnEntityRequest, world: &str) -> Result<Body, SimResult> 
                 "resource_string is not URDF (no <robot> element); fluidrig spawns URDF only",
             ));
         }
-        BodySource::UrdfText { text: Arc::from(req.resource_string.as_str()), label: format!("spawn request `{}`", req.name), fixed_root: false }
+        BodySource::UrdfText {
+            text: Arc::from(req.resource_string.as_str()),
+            label: format!("spawn request `{}`", req.name),
+            fixed_root: false,
+        }
     } else if !req.uri.is_empty() {
         let path = PathBuf::from(req.uri.strip_prefix("file://").unwrap_or(&req.uri));
         if req.uri.contains("://") && !req.uri.starts_with("file://") {
-            return Err(SimResult::err(code::UNSUPPORTED_FORMAT, format!("uri `{}`: only file:// URIs and paths", req.uri)));
+            return Err(SimResult::err(
+                code::UNSUPPORTED_FORMAT,
+                format!("uri `{}`: only file:// URIs and paths", req.uri),
+            ));
         }
         if path.extension().and_then(|e| e.to_str()) != Some("urdf") {
-            return Err(SimResult::err(code::UNSUPPORTED_FORMAT, format!("uri `{}`: fluidrig spawns .urdf files only", req.uri)));
+            return Err(SimResult::err(
+                code::UNSUPPORTED_FORMAT,
+                format!("uri `{}`: fluidrig spawns .urdf files only", req.uri),
+            ));
         }
         if !path.is_file() {
             return Err(SimResult::err(code::NO_RESOURCE, format!("uri `{}`: no such file", req.uri)));
@@ -416,7 +431,10 @@ pub fn run(
         if PARAMETERS.contains(&name.as_str()) {
             config.set(name, v).map_err(crate::cli::input_error)?;
         } else {
-            eprintln!("fluidrig: warning: ignoring unknown parameter `{name}` (the node has {})", PARAMETERS.join(", "));
+            eprintln!(
+                "fluidrig: warning: ignoring unknown parameter `{name}` (the node has {})",
+                PARAMETERS.join(", ")
+            );
         }
     }
     if let Some(s) = scene_arg {
@@ -516,8 +534,7 @@ pub fn run(
     let tf_pub: Publisher<TfMessage> = publisher!(TfMessage, "/tf", "tf2_msgs", "TFMessage", volatile(100, reliable));
     let tf_static_pub: Publisher<TfMessage> =
         publisher!(TfMessage, "/tf_static", "tf2_msgs", "TFMessage", latched.clone());
-    let clock_pub: Publisher<Clock> =
-        publisher!(Clock, "/clock", "rosgraph_msgs", "Clock", volatile(10, reliable));
+    let clock_pub: Publisher<Clock> = publisher!(Clock, "/clock", "rosgraph_msgs", "Clock", volatile(10, reliable));
 
     let service_qos = volatile(10, reliable);
     macro_rules! server {
@@ -542,7 +559,8 @@ pub fn run(
     let s_reset_sim = server!(ResetSimulationRequest, ResultResponse, "reset_simulation", SI, "ResetSimulation");
     let s_step = server!(StepSimulationRequest, ResultResponse, "step_simulation", SI, "StepSimulation");
     let s_get_sim = server!(Empty, GetSimulationStateResponse, "get_simulation_state", SI, "GetSimulationState");
-    let s_set_sim = server!(SetSimulationStateRequest, ResultResponse, "set_simulation_state", SI, "SetSimulationState");
+    let s_set_sim =
+        server!(SetSimulationStateRequest, ResultResponse, "set_simulation_state", SI, "SetSimulationState");
     let s_reset = server!(Empty, Empty, "reset", "std_srvs", "Empty");
     let s_pause = server!(SetBoolRequest, SetBoolResponse, "pause", "std_srvs", "SetBool");
 
@@ -693,7 +711,8 @@ pub fn run(
                         let taken: Vec<String> = p.sim.entities().into_iter().map(|e| e.name).collect();
                         if allow && (body.name.is_empty() || taken.contains(&body.name)) {
                             let base = if body.name.is_empty() { "entity".to_string() } else { body.name.clone() };
-                            body.name = (1..).map(|k| format!("{base}_{k}")).find(|n| !taken.contains(n)).unwrap_or(base);
+                            body.name =
+                                (1..).map(|k| format!("{base}_{k}")).find(|n| !taken.contains(n)).unwrap_or(base);
                         }
                         let name = body.name.clone();
                         match p.sim.spawn(body) {
@@ -735,7 +754,10 @@ pub fn run(
                     let f = req.filters;
                     if !f.tags.tags.is_empty() || f.bounds.kind != 0 {
                         return GetEntitiesResponse {
-                            result: SimResult::err(code::FEATURE_UNSUPPORTED, "fluidrig's entities have no tags or bounds to filter by"),
+                            result: SimResult::err(
+                                code::FEATURE_UNSUPPORTED,
+                                "fluidrig's entities have no tags or bounds to filter by",
+                            ),
                             entities: Vec::new(),
                         };
                     }
@@ -746,7 +768,10 @@ pub fn run(
                             Ok(r) => Some(r),
                             Err(e) => {
                                 return GetEntitiesResponse {
-                                    result: SimResult::err(code::OPERATION_FAILED, format!("filter `{}` is not a regular expression: {e}", f.filter)),
+                                    result: SimResult::err(
+                                        code::OPERATION_FAILED,
+                                        format!("filter `{}` is not a regular expression: {e}", f.filter),
+                                    ),
                                     entities: Vec::new(),
                                 }
                             }
@@ -781,11 +806,17 @@ pub fn run(
                             state: EntityState {
                                 header: Header { stamp: Time::from_secs(p.sim.t), frame_id: world },
                                 pose: to_msg_pose(&s),
-                                twist: Twist { linear: v3(s.linear_velocity_m_s), angular: v3(s.angular_velocity_rad_s) },
+                                twist: Twist {
+                                    linear: v3(s.linear_velocity_m_s),
+                                    angular: v3(s.angular_velocity_rad_s),
+                                },
                                 acceleration: Twist::default(),
                             },
                         },
-                        Err(e) => GetEntityStateResponse { result: edit_error(e, code::NOT_FOUND), state: EntityState::default() },
+                        Err(e) => GetEntityStateResponse {
+                            result: edit_error(e, code::NOT_FOUND),
+                            state: EntityState::default(),
+                        },
                     })
                     .await
                     .unwrap_or_else(|| GetEntityStateResponse { result: gone(), state: EntityState::default() })
@@ -863,8 +894,13 @@ pub fn run(
                 let ph = ph.clone();
                 async move {
                     match ph.call(|p: &mut Physics| p.state.code()).await {
-                        Some(s) => GetSimulationStateResponse { state: SimulationState { state: s }, result: SimResult::ok() },
-                        None => GetSimulationStateResponse { state: SimulationState { state: sim_state::QUITTING }, result: SimResult::ok() },
+                        Some(s) => {
+                            GetSimulationStateResponse { state: SimulationState { state: s }, result: SimResult::ok() }
+                        }
+                        None => GetSimulationStateResponse {
+                            state: SimulationState { state: sim_state::QUITTING },
+                            result: SimResult::ok(),
+                        },
                     }
                 }
             }),

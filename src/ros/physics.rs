@@ -190,8 +190,7 @@ impl Physics {
                 });
             }
         }
-        let frame =
-            Frame { t: self.sim.t, steps: self.sim.steps, clouds, bodies, bodies_changed: self.bodies_changed };
+        let frame = Frame { t: self.sim.t, steps: self.sim.steps, clouds, bodies, bodies_changed: self.bodies_changed };
         self.offered.fetch_add(1, Ordering::Relaxed);
         match self.frames.try_send(frame) {
             Ok(()) => self.bodies_changed = false,
