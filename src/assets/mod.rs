@@ -102,7 +102,7 @@ fn shapes_of(
     package_paths: &[PathBuf],
 ) -> Result<Vec<CollisionShape>, AssetError> {
     let file = file.to_string();
-    let poses = link_poses(&robot).map_err(|why| AssetError::Urdf { file: file.clone(), why })?;
+    let poses = link_poses(robot).map_err(|why| AssetError::Urdf { file: file.clone(), why })?;
     let mut out = Vec::new();
     for link in &robot.links {
         for (k, c) in link.collision.iter().enumerate() {
