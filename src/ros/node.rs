@@ -9,7 +9,7 @@
 use super::args::{ParamValue, RosArgs};
 use super::cloud::{CloudLayout, Extra, Header, Oversize, PointCloud2, Time};
 use super::msgs::*;
-use super::physics::{Frame, Job, Physics, RunState, Settings};
+use super::physics::{Frame, Job, Physics, RunState};
 use crate::entities::EditError;
 use crate::scene::{Body, BodySource, Scene};
 use crate::sim::Simulation;
@@ -193,17 +193,14 @@ impl Config {
         }
     }
 
-    fn layout(&self) -> CloudLayout {
+    /// How the clouds are packed.
+    pub fn layout(&self) -> CloudLayout {
         CloudLayout {
             extras: self.point_fields.clone(),
             frame_id: self.world_frame.clone(),
             max_points: self.max_points,
             oversize: self.oversize,
         }
-    }
-
-    pub fn settings(&self) -> Settings {
-        Settings { publish_rate: self.publish_rate, real_time_factor: self.real_time_factor, layout: self.layout() }
     }
 }
 
@@ -654,7 +651,6 @@ pub fn run(
                         p.scene = scene;
                         p.replace(sim);
                     }
-                    p.settings = c.settings();
                     p.config = c;
                     p.restart_pacing();
                     p.regrid_frames();

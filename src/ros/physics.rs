@@ -3,7 +3,7 @@
 //! and hands frames to the ROS side. Nothing here waits on ROS: a frame the ROS thread
 //! has not taken yet is dropped (and counted), never queued without bound.
 
-use super::cloud::{CloudLayout, PointCloud2};
+use super::cloud::PointCloud2;
 use crate::coupling::BodyState;
 use crate::scene::Scene;
 use crate::sim::{SimError, Simulation};
@@ -52,16 +52,6 @@ pub struct Frame {
     pub bodies_changed: bool,
 }
 
-/// Settings the ROS side may change while running.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Settings {
-    /// Frames per simulated second.
-    pub publish_rate: f64,
-    /// Simulated seconds per wall second; 0 = as fast as possible.
-    pub real_time_factor: f64,
-    pub layout: CloudLayout,
-}
-
 /// Work for the physics thread, run between two steps.
 pub type Job = Box<dyn FnOnce(&mut Physics) + Send>;
 
@@ -71,8 +61,7 @@ pub struct Physics {
     /// The scene as loaded (resets rebuild from it).
     pub scene: Scene,
     pub state: RunState,
-    pub settings: Settings,
-    /// The node's parameters (`settings` is derived from them).
+    /// The node's parameters (publish rate, pacing, cloud layout).
     pub config: super::node::Config,
     /// The last run error (a blow-up pauses the run).
     pub last_error: Option<String>,
@@ -107,7 +96,6 @@ impl Physics {
             sim,
             scene,
             state,
-            settings: config.settings(),
             config,
             last_error: None,
             quit: false,
@@ -141,7 +129,7 @@ impl Physics {
 
     /// The next frame on the grid k / publish_rate after now (a new rate).
     pub fn regrid_frames(&mut self) {
-        let period = 1.0 / self.settings.publish_rate;
+        let period = 1.0 / self.config.publish_rate;
         // A frame time reached within rounding (t sums many steps) counts as passed.
         self.next_frame = ((self.sim.t / period + 1e-6).floor() + 1.0) * period;
     }
@@ -175,7 +163,7 @@ impl Physics {
     /// Builds a frame of the current state and offers it to the ROS side.
     pub fn publish(&mut self) {
         let clouds = if self.want_cloud.load(Ordering::Relaxed) {
-            self.settings.layout.clouds(&self.sim.world, self.sim.t)
+            self.config.layout().clouds(&self.sim.world, self.sim.t)
         } else {
             Vec::new()
         };
@@ -241,7 +229,7 @@ impl Physics {
             if self.state != RunState::Playing {
                 continue;
             }
-            let rtf = self.settings.real_time_factor;
+            let rtf = self.config.real_time_factor;
             if rtf > 0.0 {
                 let (wall0, t0) = self.pace_origin;
                 let due = wall0 + Duration::from_secs_f64(((self.sim.t - t0) / rtf).max(0.0));
@@ -256,7 +244,7 @@ impl Physics {
                 self.publish();
                 continue;
             }
-            if self.sim.t >= self.next_frame - 1e-6 / self.settings.publish_rate {
+            if self.sim.t >= self.next_frame - 1e-6 / self.config.publish_rate {
                 self.publish();
             }
         }
