@@ -244,6 +244,11 @@ impl PhysicsHandle {
             .ok()?;
         rx.await.ok()
     }
+
+    /// Runs `f` on the physics thread for a service whose response is only a Result.
+    async fn answer(&self, f: impl FnOnce(&mut Physics) -> SimResult + Send + 'static) -> ResultResponse {
+        ResultResponse { result: self.call(f).await.unwrap_or_else(gone) }
+    }
 }
 
 fn gone() -> SimResult {
@@ -730,18 +735,15 @@ pub fn run(
             serve("delete_entity", &s_delete, |req: EntityRequest| {
                 let ph = ph.clone();
                 async move {
-                    let result = ph
-                        .call(move |p: &mut Physics| match p.sim.delete(&req.entity) {
-                            Ok(()) => {
-                                p.bodies_changed();
-                                p.publish();
-                                SimResult::ok()
-                            }
-                            Err(e) => edit_error(e, code::NOT_FOUND),
-                        })
-                        .await
-                        .unwrap_or_else(gone);
-                    ResultResponse { result }
+                    ph.answer(move |p: &mut Physics| match p.sim.delete(&req.entity) {
+                        Ok(()) => {
+                            p.bodies_changed();
+                            p.publish();
+                            SimResult::ok()
+                        }
+                        Err(e) => edit_error(e, code::NOT_FOUND),
+                    })
+                    .await
                 }
             }),
             serve("get_entities", &s_entities, |req: GetEntitiesRequest| {
@@ -827,63 +829,59 @@ pub fn run(
                         Err(e) => return ResultResponse { result: SimResult::err(code::STATE_INVALID_POSE, e) },
                     };
                     let (l, a) = (req.state.twist.linear, req.state.twist.angular);
-                    let result = ph
-                        .call(move |p: &mut Physics| {
-                            match p.sim.set_entity_state(&req.entity, &pose, [l.x, l.y, l.z], [a.x, a.y, a.z]) {
-                                Ok(()) => {
-                                    p.bodies_changed();
-                                    p.publish();
-                                    SimResult::ok()
-                                }
-                                Err(EditError::BadPose(m)) => SimResult::err(code::STATE_INVALID_POSE, m),
-                                Err(e) => edit_error(e, code::NOT_FOUND),
+                    ph.answer(move |p: &mut Physics| {
+                        match p.sim.set_entity_state(&req.entity, &pose, [l.x, l.y, l.z], [a.x, a.y, a.z]) {
+                            Ok(()) => {
+                                p.bodies_changed();
+                                p.publish();
+                                SimResult::ok()
                             }
-                        })
-                        .await
-                        .unwrap_or_else(gone);
-                    ResultResponse { result }
+                            Err(EditError::BadPose(m)) => SimResult::err(code::STATE_INVALID_POSE, m),
+                            Err(e) => edit_error(e, code::NOT_FOUND),
+                        }
+                    })
+                    .await
                 }
             }),
             serve("reset_simulation", &s_reset_sim, |req: ResetSimulationRequest| {
                 let ph = ph.clone();
                 async move {
-                    let result = ph
-                        .call(move |p: &mut Physics| match reset(p, req.scope) {
-                            Ok(()) => SimResult::ok(),
-                            Err(e) => SimResult::err(code::OPERATION_FAILED, format!("reset failed: {e}")),
-                        })
-                        .await
-                        .unwrap_or_else(gone);
-                    ResultResponse { result }
+                    ph.answer(move |p: &mut Physics| match reset(p, req.scope) {
+                        Ok(()) => SimResult::ok(),
+                        Err(e) => SimResult::err(code::OPERATION_FAILED, format!("reset failed: {e}")),
+                    })
+                    .await
                 }
             }),
             serve("step_simulation", &s_step, |req: StepSimulationRequest| {
                 let ph = ph.clone();
                 async move {
-                    let result = ph
-                        .call(move |p: &mut Physics| {
-                            if p.state != RunState::Paused {
-                                let now = if p.state == RunState::Playing { "playing" } else { "stopped" };
+                    ph.answer(move |p: &mut Physics| {
+                        if p.state != RunState::Paused {
+                            let now = if p.state == RunState::Playing { "playing" } else { "stopped" };
+                            return SimResult::err(
+                                code::INCORRECT_STATE,
+                                format!(
+                                    "steps are taken only while paused, and the simulation is {now}; pause it first"
+                                ),
+                            );
+                        }
+                        if req.steps == 0 {
+                            return SimResult::err(code::OPERATION_FAILED, "steps must be at least 1");
+                        }
+                        for k in 0..req.steps {
+                            if let Err(e) = p.step() {
+                                p.publish();
                                 return SimResult::err(
-                                    code::INCORRECT_STATE,
-                                    format!("steps are taken only while paused, and the simulation is {now}; pause it first"),
+                                    code::OPERATION_FAILED,
+                                    format!("step {} of {} failed: {e}", k + 1, req.steps),
                                 );
                             }
-                            if req.steps == 0 {
-                                return SimResult::err(code::OPERATION_FAILED, "steps must be at least 1");
-                            }
-                            for k in 0..req.steps {
-                                if let Err(e) = p.step() {
-                                    p.publish();
-                                    return SimResult::err(code::OPERATION_FAILED, format!("step {} of {} failed: {e}", k + 1, req.steps));
-                                }
-                            }
-                            p.publish();
-                            SimResult::ok()
-                        })
-                        .await
-                        .unwrap_or_else(gone);
-                    ResultResponse { result }
+                        }
+                        p.publish();
+                        SimResult::ok()
+                    })
+                    .await
                 }
             }),
             serve("get_simulation_state", &s_get_sim, |_req: Empty| {
@@ -909,8 +907,7 @@ pub fn run(
                         let _ = stop_tx.try_send("SetSimulationState(QUITTING)");
                         return ResultResponse { result: SimResult::ok() };
                     }
-                    let result = ph
-                        .call(move |p: &mut Physics| {
+                    ph.answer(move |p: &mut Physics| {
                             let to = match target {
                                 sim_state::STOPPED => RunState::Stopped,
                                 sim_state::PLAYING => RunState::Playing,
@@ -930,9 +927,7 @@ pub fn run(
                             p.set_state(to);
                             SimResult::ok()
                         })
-                        .await
-                        .unwrap_or_else(gone);
-                    ResultResponse { result }
+                    .await
                 }
             }),
             serve("reset", &s_reset, |_req: Empty| {
