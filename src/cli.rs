@@ -5,6 +5,7 @@
 
 use crate::assets::AssetError;
 use crate::bench;
+use crate::record::bag::{BagError, ChunkCompression};
 use crate::report::Report;
 use crate::sampling::mesh::MeshError;
 use crate::sampling::Relaxation;
@@ -41,6 +42,39 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Record the node's topics (/clock, fluid/particles, rigid/poses, /tf, /tf_static)
+        /// into this new rosbag2 directory (MCAP), stamped with simulated time.
+        #[arg(long, value_name = "DIR")]
+        record: Option<PathBuf>,
+        /// Frames recorded per simulated second (the node's publish_rate).
+        #[arg(long, default_value_t = 30.0, value_name = "HZ")]
+        record_rate: f64,
+        /// Per-point values besides x y z in the recorded clouds (the node's point_fields).
+        #[arg(long, value_delimiter = ',', default_value = "speed")]
+        point_fields: Vec<String>,
+        /// MCAP chunk compression.
+        #[arg(long, value_enum, default_value = "zstd")]
+        compression: ChunkCompression,
+    },
+    /// Play a recording (a rosbag2 MCAP directory or one .mcap file) as ROS 2 topics with
+    /// /clock, from node `fluidrig_replay`; ROS arguments follow `--ros-args`.
+    Replay {
+        /// The rosbag2 directory (or an .mcap file).
+        bag: PathBuf,
+        /// Speed: 2 plays twice as fast as recorded.
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        /// Start over at the end, until stopped.
+        #[arg(long = "loop")]
+        looping: bool,
+        /// Skip this many seconds from the recording's start.
+        #[arg(long, default_value_t = 0.0, value_name = "S")]
+        start: f64,
+        /// Wait this long before the first message (lets subscribers discover the node).
+        #[arg(long, default_value_t = 0.0, value_name = "S")]
+        delay: f64,
+        #[arg(skip)]
+        ros_args: Vec<String>,
     },
     /// Run a scene as the ROS 2 node `fluidrig` (topics, services, parameters); ROS
     /// arguments follow `--ros-args` (`-p name:=value`, `--params-file F`, `-r __ns:=/x`,
@@ -56,6 +90,12 @@ enum Command {
         /// times per wall second.
         #[arg(long, hide = true)]
         republish_hz: Option<f64>,
+        /// Record every published frame into this new rosbag2 directory (MCAP).
+        #[arg(long, value_name = "DIR")]
+        record: Option<PathBuf>,
+        /// MCAP chunk compression of the recording.
+        #[arg(long, value_enum, default_value = "zstd")]
+        compression: ChunkCompression,
         /// The arguments after `--ros-args` (filled in before parsing).
         #[arg(skip)]
         ros_args: Vec<String>,
@@ -183,10 +223,10 @@ where
     let (args, ros) = crate::ros::args::RosArgs::split(&args);
     let cli = match Cli::try_parse_from(args) {
         Ok(mut c) => {
-            if let Command::Run { ros_args, .. } = &mut c.command {
+            if let Command::Run { ros_args, .. } | Command::Replay { ros_args, .. } = &mut c.command {
                 *ros_args = ros;
             } else if !ros.is_empty() {
-                eprintln!("fluidrig: error: --ros-args applies to `fluidrig run` only");
+                eprintln!("fluidrig: error: --ros-args applies to `fluidrig run` and `fluidrig replay` only");
                 return ExitCode::from(2);
             }
             c
@@ -214,16 +254,50 @@ where
 
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Simulate { scene, duration, report, threads } => simulate(scene, duration, report, threads),
+        Command::Simulate { scene, duration, report, threads, record, record_rate, point_fields, compression } => {
+            let record = match record {
+                Some(dir) => {
+                    if !(record_rate.is_finite() && record_rate > 0.0) {
+                        return Err(input_error(format!(
+                            "--record-rate: must be a positive rate in Hz, got {record_rate}"
+                        )));
+                    }
+                    let extras = point_fields
+                        .iter()
+                        .filter(|f| !f.is_empty())
+                        .map(|f| {
+                            crate::ros::cloud::Extra::parse(f).map_err(|e| input_error(format!("--point-fields: {e}")))
+                        })
+                        .collect::<anyhow::Result<Vec<_>>>()?;
+                    check_new_dir(&dir)?;
+                    Some(SimRecord { dir, rate: record_rate, extras, compression })
+                }
+                None => None,
+            };
+            simulate(scene, duration, report, threads, record)
+        }
         Command::Check { scene } => check(scene),
-        Command::Run { scene, threads, republish_hz, ros_args } => {
+        Command::Run { scene, threads, republish_hz, record, compression, ros_args } => {
             if threads == Some(0) {
                 return Err(input_error("--threads: must be at least 1, got 0"));
             }
             if republish_hz.is_some_and(|r| !(r > 0.0 && r <= 1000.0)) {
                 return Err(input_error("--republish-hz: must lie in (0, 1000]"));
             }
-            crate::ros::node::run(scene, &ros_args, threads, republish_hz)
+            if let Some(dir) = &record {
+                check_new_dir(dir)?;
+            }
+            crate::ros::node::run(scene, &ros_args, threads, republish_hz, record.map(|d| (d, compression)))
+        }
+        Command::Replay { bag, rate, looping, start, delay, ros_args } => {
+            if !(rate.is_finite() && rate > 0.0) {
+                return Err(input_error(format!("--rate: must be a positive factor, got {rate}")));
+            }
+            if !(start.is_finite() && start >= 0.0) || !(delay.is_finite() && delay >= 0.0) {
+                return Err(input_error("--start and --delay: must be seconds >= 0"));
+            }
+            let opts = crate::record::replay::ReplayOptions { rate, looping, start_s: start, delay_s: delay };
+            crate::record::replay::replay(&bag, &opts, &ros_args)
         }
         Command::Sample { input, radius, iterations, relaxation, out, report } => {
             let relaxation = match relaxation {
@@ -266,6 +340,22 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// `simulate --record`: where and what.
+struct SimRecord {
+    dir: PathBuf,
+    rate: f64,
+    extras: Vec<crate::ros::cloud::Extra>,
+    compression: ChunkCompression,
+}
+
+/// A bag error from bad input exits with status 2.
+fn check_new_dir(dir: &std::path::Path) -> anyhow::Result<()> {
+    crate::record::bag::check_new_dir(dir).map_err(|e| match e {
+        BagError::Input(m) => input_error(m),
+        e => e.into(),
+    })
+}
+
 /// An error that exits with status 2 (bad input).
 pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     InputError(msg.into()).into()
@@ -282,12 +372,19 @@ fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
     b.build().context("cannot start the worker threads")
 }
 
+/// Set by SIGINT or SIGTERM while `simulate --record` runs.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn simulate(
     path: PathBuf,
     duration: Option<f64>,
     report_path: Option<PathBuf>,
     threads: Option<usize>,
+    record: Option<SimRecord>,
 ) -> anyhow::Result<()> {
+    use crate::record::{RecordOptions, Recorder};
+    use crate::ros::physics::{frame_due, next_frame_time, Frame};
+    use std::sync::atomic::Ordering;
     let scene = Scene::load(&path)?;
     let duration = match duration {
         Some(d) if !(d.is_finite() && d > 0.0) => {
@@ -296,14 +393,35 @@ fn simulate(
         Some(d) => d,
         None => scene.duration,
     };
+    if record.is_some() {
+        // A signal ends the run between two steps and the recording is closed properly.
+        // (A second handler in one process, as in tests, is refused: the first one stays.)
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
+    }
     let pool = thread_pool(threads)?;
     let threads = pool.current_num_threads();
     let (sim, wall) = pool.install(|| -> anyhow::Result<(Simulation, f64)> {
         let t0 = Instant::now();
         let mut sim = Simulation::new(&scene).with_context(|| format!("{}: setting up", path.display()))?;
+        // The node's cloud layout and world frame at their defaults, at the asked rate.
+        let mut config = crate::ros::node::Config::defaults(path.clone());
+        let mut recorder = match &record {
+            Some(r) => {
+                config.publish_rate = r.rate;
+                config.point_fields = r.extras.clone();
+                let mut opts = RecordOptions::new(&r.dir, r.compression);
+                opts.custom_data.insert("scene".into(), path.display().to_string());
+                let rec = Recorder::start(opts).map_err(|e| anyhow!("{e}"))?;
+                rec.record(&Frame::capture(&sim, Some(&config.layout()), &config.world_frame, true));
+                Some(rec)
+            }
+            None => None,
+        };
+        let layout = config.layout();
+        let mut next_frame = next_frame_time(sim.t, config.publish_rate);
         let bar = progress_bar(duration);
         let mut last_shown = 0u64;
-        let result = sim.run_until(duration, |s| {
+        let result = sim.run_while(duration, |s| {
             if let Some(b) = &bar {
                 let pos = (s.t / duration * 1000.0) as u64;
                 if pos != last_shown {
@@ -312,11 +430,29 @@ fn simulate(
                     b.set_message(format!("t = {:.4} s, step {}", s.t, s.steps));
                 }
             }
+            if let Some(r) = &recorder {
+                if frame_due(s.t, next_frame, config.publish_rate) {
+                    next_frame = next_frame_time(s.t, config.publish_rate);
+                    if !r.record(&Frame::capture(s, Some(&layout), &config.world_frame, false)) {
+                        return false; // the writer failed: its error follows
+                    }
+                }
+            }
+            !INTERRUPTED.load(Ordering::Relaxed)
         });
         if let Some(b) = &bar {
             b.finish_and_clear();
         }
+        // Close the recording whatever happened (a blow-up keeps what led to it).
+        match recorder.take().map(|r| r.finish()) {
+            Some(Ok(summary)) => println!("{summary}"),
+            Some(Err(e)) => return Err(anyhow!("recording: {e}")),
+            None => {}
+        }
         result.with_context(|| format!("simulating {}", path.display()))?;
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            return Err(anyhow!("interrupted by a signal at t = {:.4} s; the recording is closed", sim.t));
+        }
         Ok((sim, t0.elapsed().as_secs_f64()))
     })?;
     let report = Report::new(&sim, wall, threads);

@@ -13,6 +13,7 @@ pub mod coupling;
 pub mod entities;
 pub mod plot;
 pub mod probes;
+pub mod record;
 pub mod report;
 pub mod rigid;
 pub mod ros;

@@ -407,10 +407,20 @@ impl Simulation {
 
     /// Steps until simulated time `t_end`, calling `progress` after each step.
     pub fn run_until(&mut self, t_end: f64, mut progress: impl FnMut(&Simulation)) -> Result<(), SimError> {
+        self.run_while(t_end, |s| {
+            progress(s);
+            true
+        })
+    }
+
+    /// Like [`Simulation::run_until`], stopping early after a step where `go_on` says no.
+    pub fn run_while(&mut self, t_end: f64, mut go_on: impl FnMut(&Simulation) -> bool) -> Result<(), SimError> {
         // Steps below a nanosecond only round off the end time.
         while t_end - self.t > 1e-9 {
             self.step(t_end - self.t)?;
-            progress(self);
+            if !go_on(self) {
+                break;
+            }
         }
         Ok(())
     }

@@ -7,3 +7,4 @@ pub mod cloud;
 pub mod msgs;
 pub mod node;
 pub mod physics;
+pub mod topics;

@@ -10,7 +10,10 @@ use super::args::{ParamValue, RosArgs};
 use super::cloud::{CloudLayout, Extra, Header, Oversize, PointCloud2, Time};
 use super::msgs::*;
 use super::physics::{Frame, Job, Physics, RunState};
+use super::topics::{to_msg_pose, FrameMessages, Qos, Topic};
 use crate::entities::EditError;
+use crate::record::bag::{BagError, ChunkCompression};
+use crate::record::{RecordOptions, Recorder};
 use crate::scene::{Body, BodySource, Scene};
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context as _};
@@ -293,14 +296,6 @@ fn edit_error(e: EditError, not_found: u8) -> SimResult {
     SimResult::err(c, e.to_string())
 }
 
-fn to_msg_pose(s: &crate::coupling::BodyState) -> Pose {
-    let (p, q) = (s.position_m, s.orientation_xyzw);
-    Pose {
-        position: Vector3 { x: p[0], y: p[1], z: p[2] },
-        orientation: Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
-    }
-}
-
 fn v3(a: [f64; 3]) -> Vector3 {
     Vector3 { x: a[0], y: a[1], z: a[2] }
 }
@@ -418,12 +413,26 @@ pub fn reset(p: &mut Physics, scope_bits: u8) -> Result<(), String> {
     Ok(())
 }
 
+/// A ROS 2 context on `ROS_DOMAIN_ID`: DDS on loopback only when FLUIDRIG_LOOPBACK_ONLY
+/// is set, otherwise on every interface, as ROS 2 does.
+pub fn ros_context() -> anyhow::Result<(Context, u16)> {
+    let domain = domain_id()?;
+    let mut dp = ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain);
+    if std::env::var_os("FLUIDRIG_LOOPBACK_ONLY").is_some() {
+        dp = dp.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+    }
+    let dp = dp.build().map_err(|e| anyhow!("cannot start DDS on domain {domain}: {e:?}"))?;
+    let ctx = Context::from_domain_participant(dp).map_err(|e| anyhow!("cannot start ROS 2: {e:?}"))?;
+    Ok((ctx, domain))
+}
+
 /// Runs the node until SIGINT, SIGTERM or SetSimulationState(QUITTING).
 pub fn run(
     scene_arg: Option<PathBuf>,
     ros_args: &[String],
     threads: Option<usize>,
     republish_hz: Option<f64>,
+    record: Option<(PathBuf, ChunkCompression)>,
 ) -> anyhow::Result<()> {
     let ros = RosArgs::parse(ros_args, NODE_NAME).map_err(|e| crate::cli::input_error(e.to_string()))?;
     let node_name = ros.node_name.clone().unwrap_or_else(|| NODE_NAME.to_string());
@@ -443,7 +452,6 @@ pub fn run(
         config.scene = s;
     }
     let scene = Scene::load(&config.scene)?;
-    let domain = domain_id()?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         pool = pool.num_threads(n);
@@ -457,14 +465,7 @@ pub fn run(
         sim.entities().len()
     );
 
-    // DDS on loopback only when FLUIDRIG_LOOPBACK_ONLY is set; otherwise every interface,
-    // as ROS 2 does.
-    let mut dp = ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain);
-    if std::env::var_os("FLUIDRIG_LOOPBACK_ONLY").is_some() {
-        dp = dp.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
-    }
-    let dp = dp.build().map_err(|e| anyhow!("cannot start DDS on domain {domain}: {e:?}"))?;
-    let ctx = Context::from_domain_participant(dp).map_err(|e| anyhow!("cannot start ROS 2: {e:?}"))?;
+    let (ctx, domain) = ros_context()?;
 
     let (param_tx, param_rx) = async_channel::unbounded::<(String, ParamValue)>();
     let checked = std::sync::Mutex::new(config.clone());
@@ -506,39 +507,24 @@ pub fn run(
         let full = ros.resolve(rel, &node_name);
         Name::parse(&full).map_err(|e| anyhow!("topic or service name `{full}`: {e:?}"))
     };
-    use ros2_client::qos::{Durability, History, Reliability, WhenFull};
-    let reliable = Reliability::Reliable { when_full: WhenFull::DEFAULT };
-    let cloud_reliability = if config.best_effort { Reliability::BestEffort } else { reliable };
-    let volatile = |depth: usize, reliability: Reliability| ros2_client::QosProfile {
-        reliability,
-        durability: Durability::Volatile,
-        history: History::KeepLast { depth },
-        ..ros2_client::QosProfile::publisher_default()
-    };
-    let latched = ros2_client::QosProfile {
-        durability: Durability::TransientLocal,
-        history: History::KeepLast { depth: 1 },
-        ..ros2_client::QosProfile::publisher_default()
-    };
     macro_rules! publisher {
-        ($t:ty, $name:expr, $pkg:expr, $ty:expr, $qos:expr) => {{
-            let q = $qos;
-            let topic = node
-                .create_topic(&name_of($name)?, MessageTypeName::new($pkg, $ty), &q)
-                .map_err(|e| anyhow!("topic {}: {e:?}", $name))?;
-            node.create_publisher::<$t>(&topic, Some(q)).map_err(|e| anyhow!("publisher {}: {e:?}", $name))?
+        ($t:ty, $topic:expr) => {{
+            let topic: Topic = $topic;
+            let q = topic.qos(config.best_effort).profile();
+            let (pkg, ty) = topic.type_parts();
+            let t = node
+                .create_topic(&name_of(topic.name())?, MessageTypeName::new(pkg, ty), &q)
+                .map_err(|e| anyhow!("topic {}: {e:?}", topic.name()))?;
+            node.create_publisher::<$t>(&t, Some(q)).map_err(|e| anyhow!("publisher {}: {e:?}", topic.name()))?
         }};
     }
-    let cloud_pub: Publisher<PointCloud2> =
-        publisher!(PointCloud2, "fluid/particles", "sensor_msgs", "PointCloud2", volatile(2, cloud_reliability));
-    let poses_pub: Publisher<PoseArray> =
-        publisher!(PoseArray, "rigid/poses", "geometry_msgs", "PoseArray", volatile(2, reliable));
-    let tf_pub: Publisher<TfMessage> = publisher!(TfMessage, "/tf", "tf2_msgs", "TFMessage", volatile(100, reliable));
-    let tf_static_pub: Publisher<TfMessage> =
-        publisher!(TfMessage, "/tf_static", "tf2_msgs", "TFMessage", latched.clone());
-    let clock_pub: Publisher<Clock> = publisher!(Clock, "/clock", "rosgraph_msgs", "Clock", volatile(10, reliable));
+    let cloud_pub: Publisher<PointCloud2> = publisher!(PointCloud2, Topic::Cloud);
+    let poses_pub: Publisher<PoseArray> = publisher!(PoseArray, Topic::Poses);
+    let tf_pub: Publisher<TfMessage> = publisher!(TfMessage, Topic::Tf);
+    let tf_static_pub: Publisher<TfMessage> = publisher!(TfMessage, Topic::TfStatic);
+    let clock_pub: Publisher<Clock> = publisher!(Clock, Topic::Clock);
 
-    let service_qos = volatile(10, reliable);
+    let service_qos = Qos { reliable: true, transient_local: false, depth: 10 }.profile();
     macro_rules! server {
         ($req:ty, $resp:ty, $name:expr, $pkg:expr, $ty:expr) => {
             node.create_server::<$req, $resp>(
@@ -575,6 +561,18 @@ pub fn run(
     let physics = Physics::new(sim, scene, state, config.clone(), frames_tx, want_cloud.clone());
     let mut physics = physics;
     physics.republish_hz = republish_hz;
+    if let Some((dir, compression)) = record {
+        let mut opts = RecordOptions::new(&dir, compression);
+        opts.names = Topic::ALL.iter().map(|t| ros.resolve(t.name(), &node_name)).collect();
+        opts.cloud_best_effort = config.best_effort;
+        opts.custom_data.insert("scene".into(), config.scene.display().to_string());
+        opts.custom_data.insert("node".into(), node.fully_qualified_name());
+        physics.recorder = Some(Recorder::start(opts).map_err(|e| match e {
+            BagError::Input(m) => crate::cli::input_error(m),
+            e => e.into(),
+        })?);
+        eprintln!("fluidrig: recording to {}", dir.display());
+    }
     let (dropped, offered) = (physics.dropped.clone(), physics.offered.clone());
     let clouds_sent = std::sync::atomic::AtomicU64::new(0);
     let (jobs_tx, jobs_rx) = std::sync::mpsc::channel::<Job>();
@@ -598,16 +596,15 @@ pub fn run(
         if config.start_paused { "paused" } else { "playing" }
     );
 
-    let world = config.world_frame.clone();
-    let world = std::sync::Mutex::new(world);
+    // The world frame for service requests (frames carry the physics thread's own).
+    let world = std::sync::Mutex::new(config.world_frame.clone());
     let world_frame = || world.lock().map(|w| w.clone()).unwrap_or_else(|_| "world".into());
 
     let frames_task = async {
         while let Ok(f) = frames_rx.recv().await {
             want_cloud.store(cloud_pub.get_subscription_count(&node) > 0, Ordering::Relaxed);
-            let frame_id = world_frame();
-            let header = Header { stamp: Time::from_secs(f.t), frame_id: frame_id.clone() };
-            for c in f.clouds {
+            let m = FrameMessages::of(f);
+            for c in m.clouds {
                 match cloud_pub.publish(c) {
                     Ok(()) => {
                         clouds_sent.fetch_add(1, Ordering::Relaxed);
@@ -615,35 +612,22 @@ pub fn run(
                     Err(e) => eprintln!("fluidrig: fluid/particles: {e:?}"),
                 }
             }
-            let poses = f.bodies.iter().filter(|b| b.entity_root).map(|b| to_msg_pose(&b.state)).collect();
-            let _ = poses_pub.publish(PoseArray { header: header.clone(), poses });
-            let tf = |b: &super::physics::BodyPose| {
-                let p = to_msg_pose(&b.state);
-                TransformStamped {
-                    header: header.clone(),
-                    child_frame_id: b.frame.clone(),
-                    transform: Transform { translation: p.position, rotation: p.orientation },
-                }
-            };
-            let moving: Vec<TransformStamped> = f.bodies.iter().filter(|b| b.dynamic).map(tf).collect();
-            if !moving.is_empty() {
-                let _ = tf_pub.publish(TfMessage { transforms: moving });
+            let _ = poses_pub.publish(m.poses);
+            if let Some(tf) = m.tf {
+                let _ = tf_pub.publish(tf);
             }
-            if f.bodies_changed {
-                let fixed = f.bodies.iter().filter(|b| !b.dynamic).map(tf).collect();
-                let _ = tf_static_pub.publish(TfMessage { transforms: fixed });
+            if let Some(tf) = m.tf_static {
+                let _ = tf_static_pub.publish(tf);
             }
-            let _ = clock_pub.publish(Clock { clock: header.stamp });
+            let _ = clock_pub.publish(m.clock);
         }
     };
 
     let params_task = async {
         while let Ok((name, v)) = param_rx.recv().await {
-            if name == "world_frame" {
-                if let ParamValue::String(s) = &v {
-                    if let Ok(mut w) = world.lock() {
-                        *w = s.clone();
-                    }
+            if let ("world_frame", ParamValue::String(s)) = (name.as_str(), &v) {
+                if let Ok(mut w) = world.lock() {
+                    *w = s.clone();
                 }
             }
             let r = ph

@@ -3,7 +3,7 @@
 //! and hands frames to the ROS side. Nothing here waits on ROS: a frame the ROS thread
 //! has not taken yet is dropped (and counted), never queued without bound.
 
-use super::cloud::PointCloud2;
+use super::cloud::{CloudLayout, PointCloud2};
 use crate::coupling::BodyState;
 use crate::scene::Scene;
 use crate::sim::{SimError, Simulation};
@@ -50,6 +50,39 @@ pub struct Frame {
     /// The set of bodies or a static body's pose changed since the last frame
     /// (`/tf_static` is sent again).
     pub bodies_changed: bool,
+    /// The frame poses and transforms are given in.
+    pub world_frame: String,
+}
+
+impl Frame {
+    /// The simulation's state now; clouds only with a layout.
+    pub fn capture(sim: &Simulation, layout: Option<&CloudLayout>, world_frame: &str, bodies_changed: bool) -> Frame {
+        let clouds = layout.map(|l| l.clouds(&sim.world, sim.t)).unwrap_or_default();
+        let mut bodies = Vec::new();
+        if let Some(c) = &sim.coupling {
+            for (i, b) in c.bodies.iter().enumerate() {
+                bodies.push(BodyPose {
+                    frame: b.name.clone(),
+                    entity_root: !b.name.contains('/'),
+                    dynamic: b.dynamic,
+                    state: c.state(i),
+                });
+            }
+        }
+        Frame { t: sim.t, steps: sim.steps, clouds, bodies, bodies_changed, world_frame: world_frame.to_string() }
+    }
+}
+
+/// The first time on the grid k / rate after `t` (a frame time reached within rounding,
+/// t summing many steps, counts as passed).
+pub fn next_frame_time(t: f64, rate: f64) -> f64 {
+    let period = 1.0 / rate;
+    ((t / period + 1e-6).floor() + 1.0) * period
+}
+
+/// Whether a frame due at `next` is due at time `t`.
+pub fn frame_due(t: f64, next: f64, rate: f64) -> bool {
+    t >= next - 1e-6 / rate
 }
 
 /// Work for the physics thread, run between two steps.
@@ -80,6 +113,8 @@ pub struct Physics {
     /// For the throughput benchmark: while not playing, offer the current frame again
     /// this many times per wall second.
     pub republish_hz: Option<f64>,
+    /// Where frames are recorded (`run --record`).
+    pub recorder: Option<crate::record::Recorder>,
 }
 
 impl Physics {
@@ -107,6 +142,7 @@ impl Physics {
             dropped: Arc::new(AtomicU64::new(0)),
             offered: Arc::new(AtomicU64::new(0)),
             republish_hz: None,
+            recorder: None,
         }
     }
 
@@ -129,9 +165,7 @@ impl Physics {
 
     /// The next frame on the grid k / publish_rate after now (a new rate).
     pub fn regrid_frames(&mut self) {
-        let period = 1.0 / self.config.publish_rate;
-        // A frame time reached within rounding (t sums many steps) counts as passed.
-        self.next_frame = ((self.sim.t / period + 1e-6).floor() + 1.0) * period;
+        self.next_frame = next_frame_time(self.sim.t, self.config.publish_rate);
     }
 
     /// Marks the bodies as changed (spawn, delete, reset, a body placed).
@@ -162,23 +196,15 @@ impl Physics {
 
     /// Builds a frame of the current state and offers it to the ROS side.
     pub fn publish(&mut self) {
-        let clouds = if self.want_cloud.load(Ordering::Relaxed) {
-            self.config.layout().clouds(&self.sim.world, self.sim.t)
-        } else {
-            Vec::new()
-        };
-        let mut bodies = Vec::new();
-        if let Some(c) = &self.sim.coupling {
-            for (i, b) in c.bodies.iter().enumerate() {
-                bodies.push(BodyPose {
-                    frame: b.name.clone(),
-                    entity_root: !b.name.contains('/'),
-                    dynamic: b.dynamic,
-                    state: c.state(i),
-                });
+        let layout = self.config.layout();
+        let clouds = self.want_cloud.load(Ordering::Relaxed) || self.recorder.is_some();
+        let frame = Frame::capture(&self.sim, clouds.then_some(&layout), &self.config.world_frame, self.bodies_changed);
+        // Every frame is recorded, whether or not the ROS side keeps up.
+        if self.recorder.as_ref().is_some_and(|r| !r.record(&frame)) {
+            if let Some(Err(e)) = self.recorder.take().map(|r| r.finish()) {
+                eprintln!("fluidrig: error: recording stopped, the node goes on: {e}");
             }
         }
-        let frame = Frame { t: self.sim.t, steps: self.sim.steps, clouds, bodies, bodies_changed: self.bodies_changed };
         self.offered.fetch_add(1, Ordering::Relaxed);
         match self.frames.try_send(frame) {
             Ok(()) => self.bodies_changed = false,
@@ -190,8 +216,18 @@ impl Physics {
         self.regrid_frames();
     }
 
-    /// Runs until a job sets `quit` or the ROS side goes away.
+    /// Runs until a job sets `quit` or the ROS side goes away, then closes the recording.
     pub fn run(mut self, jobs: std::sync::mpsc::Receiver<Job>) {
+        self.serve(jobs);
+        if let Some(r) = self.recorder.take() {
+            match r.finish() {
+                Ok(summary) => eprintln!("fluidrig: {summary}"),
+                Err(e) => eprintln!("fluidrig: error: recording: {e}"),
+            }
+        }
+    }
+
+    fn serve(&mut self, jobs: std::sync::mpsc::Receiver<Job>) {
         self.publish();
         let mut next_republish = Instant::now();
         loop {
@@ -218,9 +254,9 @@ impl Physics {
                 }
             };
             if let Some(job) = first {
-                job(&mut self);
+                job(self);
                 while let Ok(job) = jobs.try_recv() {
-                    job(&mut self);
+                    job(self);
                 }
             }
             if self.quit {
@@ -244,7 +280,7 @@ impl Physics {
                 self.publish();
                 continue;
             }
-            if self.sim.t >= self.next_frame - 1e-6 / self.config.publish_rate {
+            if frame_due(self.sim.t, self.next_frame, self.config.publish_rate) {
                 self.publish();
             }
         }

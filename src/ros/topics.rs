@@ -1,0 +1,164 @@
+//! The node's topics (name, type, offered QoS) and what one [`Frame`] becomes on them.
+//! The node publishes these messages and the recorder serialises the very same ones
+//! with the very same CDR serializer, so a recording holds the bytes the node sends.
+
+use super::cloud::{Header, PointCloud2, Time};
+use super::msgs::{Clock, Pose, PoseArray, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
+use super::physics::{BodyPose, Frame};
+use crate::coupling::BodyState;
+use ros2_client::dds::rustdds::no_key::SerializerAdapter;
+use ros2_client::dds::rustdds::CDRSerializerAdapter;
+use serde::Serialize;
+
+/// A topic the node publishes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Topic {
+    Cloud,
+    Poses,
+    Tf,
+    TfStatic,
+    Clock,
+}
+
+/// The QoS a publisher offers (deadline, lifespan and liveliness lease are infinite,
+/// liveliness automatic: ros2-client's defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Qos {
+    pub reliable: bool,
+    pub transient_local: bool,
+    pub depth: usize,
+}
+
+impl Qos {
+    pub fn profile(&self) -> ros2_client::QosProfile {
+        use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+        ros2_client::QosProfile {
+            reliability: if self.reliable {
+                Reliability::Reliable { when_full: WhenFull::DEFAULT }
+            } else {
+                Reliability::BestEffort
+            },
+            durability: if self.transient_local { Durability::TransientLocal } else { Durability::Volatile },
+            history: History::KeepLast { depth: self.depth },
+            ..ros2_client::QosProfile::publisher_default()
+        }
+    }
+}
+
+impl Topic {
+    pub const ALL: [Topic; 5] = [Topic::Cloud, Topic::Poses, Topic::Tf, Topic::TfStatic, Topic::Clock];
+
+    /// The name before namespace and remapping (relative names follow the node's namespace).
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::Cloud => "fluid/particles",
+            Topic::Poses => "rigid/poses",
+            Topic::Tf => "/tf",
+            Topic::TfStatic => "/tf_static",
+            Topic::Clock => "/clock",
+        }
+    }
+
+    /// Package and message name.
+    pub fn type_parts(self) -> (&'static str, &'static str) {
+        match self {
+            Topic::Cloud => ("sensor_msgs", "PointCloud2"),
+            Topic::Poses => ("geometry_msgs", "PoseArray"),
+            Topic::Tf | Topic::TfStatic => ("tf2_msgs", "TFMessage"),
+            Topic::Clock => ("rosgraph_msgs", "Clock"),
+        }
+    }
+
+    /// `pkg/msg/Type`, as rosbag2 and rclpy name it.
+    pub fn ros_type(self) -> String {
+        let (p, t) = self.type_parts();
+        format!("{p}/msg/{t}")
+    }
+
+    /// What the node's publisher offers; the cloud is best effort when asked.
+    pub fn qos(self, cloud_best_effort: bool) -> Qos {
+        match self {
+            // Two clouds in flight at most: a slow subscriber gets the newest frames.
+            Topic::Cloud => Qos { reliable: !cloud_best_effort, transient_local: false, depth: 2 },
+            Topic::Poses => Qos { reliable: true, transient_local: false, depth: 2 },
+            Topic::Tf => Qos { reliable: true, transient_local: false, depth: 100 },
+            // Latched: a late subscriber (rviz2) still learns where the fixed bodies are.
+            Topic::TfStatic => Qos { reliable: true, transient_local: true, depth: 1 },
+            Topic::Clock => Qos { reliable: true, transient_local: false, depth: 10 },
+        }
+    }
+}
+
+/// The messages of one frame, in the order they are published.
+#[derive(Debug, Clone)]
+pub struct FrameMessages {
+    pub clouds: Vec<PointCloud2>,
+    pub poses: PoseArray,
+    /// The moving links (none: not sent).
+    pub tf: Option<TfMessage>,
+    /// The fixed bodies, when the set of bodies changed.
+    pub tf_static: Option<TfMessage>,
+    pub clock: Clock,
+}
+
+pub fn to_msg_pose(s: &BodyState) -> Pose {
+    let (p, q) = (s.position_m, s.orientation_xyzw);
+    Pose {
+        position: Vector3 { x: p[0], y: p[1], z: p[2] },
+        orientation: Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
+    }
+}
+
+impl FrameMessages {
+    pub fn of(f: Frame) -> FrameMessages {
+        let header = Header { stamp: Time::from_secs(f.t), frame_id: f.world_frame.clone() };
+        let poses = f.bodies.iter().filter(|b| b.entity_root).map(|b| to_msg_pose(&b.state)).collect();
+        let tf = |b: &BodyPose| {
+            let p = to_msg_pose(&b.state);
+            TransformStamped {
+                header: header.clone(),
+                child_frame_id: b.frame.clone(),
+                transform: Transform { translation: p.position, rotation: p.orientation },
+            }
+        };
+        let moving: Vec<TransformStamped> = f.bodies.iter().filter(|b| b.dynamic).map(tf).collect();
+        let tf_static = f
+            .bodies_changed
+            .then(|| TfMessage { transforms: f.bodies.iter().filter(|b| !b.dynamic).map(tf).collect() });
+        FrameMessages {
+            clouds: f.clouds,
+            poses: PoseArray { header: header.clone(), poses },
+            tf: (!moving.is_empty()).then_some(TfMessage { transforms: moving }),
+            tf_static,
+            clock: Clock { clock: header.stamp },
+        }
+    }
+
+    /// Every message as the node's DataWriter puts it on the wire, in publish order.
+    pub fn serialized(&self) -> Result<Vec<(Topic, Vec<u8>)>, String> {
+        let mut out = Vec::with_capacity(self.clouds.len() + 4);
+        for c in &self.clouds {
+            out.push((Topic::Cloud, cdr(c)?));
+        }
+        out.push((Topic::Poses, cdr(&self.poses)?));
+        if let Some(m) = &self.tf {
+            out.push((Topic::Tf, cdr(m)?));
+        }
+        if let Some(m) = &self.tf_static {
+            out.push((Topic::TfStatic, cdr(m)?));
+        }
+        out.push((Topic::Clock, cdr(&self.clock)?));
+        Ok(out)
+    }
+}
+
+/// The CDR encapsulation a little-endian RustDDS writer sends: `00 01` (CDR_LE), two
+/// zero option bytes, then the body from the adapter the DataWriter itself uses.
+pub fn cdr<M: Serialize>(m: &M) -> Result<Vec<u8>, String> {
+    let body = CDRSerializerAdapter::<M>::to_bytes(m).map_err(|e| format!("CDR serialization: {e}"))?;
+    let mut out = Vec::with_capacity(body.len() + 4);
+    out.extend_from_slice(&<CDRSerializerAdapter<M> as SerializerAdapter<M>>::output_encoding().to_bytes());
+    out.extend_from_slice(&[0, 0]);
+    out.extend_from_slice(&body);
+    Ok(out)
+}
