@@ -632,6 +632,12 @@ pub fn run(
             }
             let r = ph
                 .call(move |p: &mut Physics| -> Result<(), String> {
+                    // ros2-client runs the set action for every declared parameter when
+                    // the node starts: a value the node already has changes nothing (the
+                    // scene is not built twice).
+                    if p.config.value(&name) == v {
+                        return Ok(());
+                    }
                     let mut c = p.config.clone();
                     c.set(&name, &v)?;
                     if name == "scene" {

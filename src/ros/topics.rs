@@ -152,13 +152,17 @@ impl FrameMessages {
     }
 }
 
-/// The CDR encapsulation a little-endian RustDDS writer sends: `00 01` (CDR_LE), two
-/// zero option bytes, then the body from the adapter the DataWriter itself uses.
+/// A message as a subscriber receives it from the node: the CDR encapsulation a
+/// little-endian RustDDS writer sends (`00 01` = CDR_LE, two zero option bytes), the
+/// body from the adapter the DataWriter itself uses, then zeros to a multiple of 4
+/// bytes: RTPS aligns every submessage to 4, and the receiver (Fast DDS, hence rclpy
+/// and `ros2 bag record`) takes that padding as part of the payload.
 pub fn cdr<M: Serialize>(m: &M) -> Result<Vec<u8>, String> {
     let body = CDRSerializerAdapter::<M>::to_bytes(m).map_err(|e| format!("CDR serialization: {e}"))?;
     let mut out = Vec::with_capacity(body.len() + 4);
     out.extend_from_slice(&<CDRSerializerAdapter<M> as SerializerAdapter<M>>::output_encoding().to_bytes());
     out.extend_from_slice(&[0, 0]);
     out.extend_from_slice(&body);
+    out.resize(out.len().next_multiple_of(4), 0);
     Ok(out)
 }

@@ -1,0 +1,152 @@
+"""rclpy side of the recording tests: listen to fluidrig's topics as raw bytes, then
+compare what arrived with a recording.
+
+    bag_client.py listen OUT.json [--idle S] [--timeout S]
+        Subscribes (raw CDR) to /clock, fluid/particles, rigid/poses, /tf, /tf_static;
+        prints `listening` once subscribed and stops when nothing came for S seconds
+        after the first message. Writes every message (topic, hex bytes) to OUT.json.
+    bag_client.py compare BAG OUT.json --live|--replay [--min-frames N] [--start S]
+        --live: every message the node published is in the bag, byte for byte (the
+        recording holds the bytes the node sends), at least N frames of it arrived.
+        --replay: the replay delivered the bag, every message in order, byte for byte,
+        with a strictly increasing /clock; with --start S, from S seconds on, after the
+        newest /tf_static from before S.
+
+Prints `ok: ...` per check and `bag_client: all checks passed`.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+TOPICS = {
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/fluid/particles": "sensor_msgs/msg/PointCloud2",
+    "/rigid/poses": "geometry_msgs/msg/PoseArray",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/tf_static": "tf2_msgs/msg/TFMessage",
+}
+failures = []
+
+
+def check(cond, what):
+    print(("ok: " if cond else "FAIL: ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+
+
+def listen(a):
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import PointCloud2
+    from geometry_msgs.msg import PoseArray
+    from tf2_msgs.msg import TFMessage
+
+    types = {"/clock": Clock, "/fluid/particles": PointCloud2, "/rigid/poses": PoseArray,
+             "/tf": TFMessage, "/tf_static": TFMessage}
+    rclpy.init()
+    node = rclpy.create_node("bag_listener")
+    got, first, last = [], [None], [time.monotonic()]
+
+    def on(topic):
+        def cb(raw):
+            got.append((topic, bytes(raw).hex()))
+            now = time.monotonic()
+            first[0] = first[0] or now
+            last[0] = now
+        return cb
+
+    subs = []
+    for topic, ty in types.items():
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=(DurabilityPolicy.TRANSIENT_LOCAL if topic == "/tf_static"
+                                     else DurabilityPolicy.VOLATILE))
+        subs.append(node.create_subscription(ty, topic, on(topic), qos, raw=True))
+    print("listening", flush=True)
+    start = time.monotonic()
+    while time.monotonic() - start < a.timeout:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if first[0] is not None and time.monotonic() - last[0] > a.idle:
+            break
+    with open(a.out, "w") as f:
+        json.dump(got, f)
+    counts = {t: sum(1 for x, _ in got if x == t) for t in TOPICS}
+    print(f"received {len(got)} messages: {counts}", flush=True)
+    node.destroy_node()
+    # rclpy 9 can abort at interpreter exit while the executor winds down.
+    os._exit(0)
+
+
+def bag_messages(bag):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    out = []
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_KILTED)) as r:
+        for c, t, raw in r.messages():
+            out.append((c.topic, bytes(raw).hex(), t))
+    return out
+
+
+def compare(a):
+    from pathlib import Path
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_KILTED)
+    bag = bag_messages(Path(a.bag))
+    got = [tuple(x) for x in json.load(open(a.got))]
+    start_ns = round(a.start * 1e9) + (bag[0][2] if bag else 0)
+    per_bag = {t: [h for x, h, log in bag if x == t and log >= start_ns] for t in TOPICS}
+    # `replay --start` first sends the newest latched message from before the start.
+    before = [h for x, h, log in bag if x == "/tf_static" and log < start_ns]
+    if before and not a.live:
+        per_bag["/tf_static"] = before[-1:] + per_bag["/tf_static"]
+    per_got = {t: [h for x, h in got if x == t] for t in TOPICS}
+    clocks = [store.deserialize_cdr(bytes.fromhex(h), TOPICS["/clock"]).clock for h in per_got["/clock"]]
+    clock_ns = [c.sec * 1_000_000_000 + c.nanosec for c in clocks]
+    if a.live:
+        for t in TOPICS:
+            recorded = set(per_bag[t])
+            missing = [h for h in per_got[t] if h not in recorded]
+            check(not missing, f"live {t}: all {len(per_got[t])} published messages are in the bag byte for byte "
+                               f"({len(per_bag[t])} recorded)")
+        check(len(per_got["/clock"]) >= a.min_frames and len(per_got["/fluid/particles"]) >= a.min_frames,
+              f"live: {len(per_got['/clock'])} frames received, at least {a.min_frames}")
+    else:
+        for t in TOPICS:
+            check(per_got[t] == per_bag[t], f"replay {t}: {len(per_got[t])} messages received of "
+                                            f"{len(per_bag[t])} recorded, in order, byte for byte")
+        check(len(clock_ns) > 1 and all(b > x for x, b in zip(clock_ns, clock_ns[1:])),
+              f"replay: /clock strictly increasing over {len(clock_ns)} ticks "
+              f"({clock_ns[0] if clock_ns else '-'} .. {clock_ns[-1] if clock_ns else '-'} ns)")
+        cloud = store.deserialize_cdr(bytes.fromhex(per_got["/fluid/particles"][-1]), TOPICS["/fluid/particles"])
+        check(cloud.width > 0 and len(cloud.data) == cloud.width * cloud.point_step,
+              f"replay: the last cloud decodes ({cloud.width} points)")
+    if failures:
+        print(f"bag_client: {len(failures)} checks failed", flush=True)
+        sys.exit(1)
+    print("bag_client: all checks passed", flush=True)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    lp = sub.add_parser("listen")
+    lp.add_argument("out")
+    lp.add_argument("--idle", type=float, default=3.0)
+    lp.add_argument("--timeout", type=float, default=90.0)
+    cp = sub.add_parser("compare")
+    cp.add_argument("bag")
+    cp.add_argument("got")
+    mode = cp.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--live", action="store_true")
+    mode.add_argument("--replay", action="store_true")
+    cp.add_argument("--min-frames", type=int, default=10)
+    cp.add_argument("--start", type=float, default=0.0, help="the replay's --start")
+    a = ap.parse_args()
+    listen(a) if a.cmd == "listen" else compare(a)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The node records while an rclpy subscriber listens (every message it got is in the
+# bag byte for byte; SIGINT closes the bag), then `fluidrig replay` plays a recording to
+# an rclpy subscriber (everything arrives, in order, byte for byte, /clock increasing).
+# Runs inside tests/ros/in_netns.sh (only loopback exists).
+#   tests/ros/record_test.sh FLUIDRIG VENV WORKDIR SIM_BAG POINTS
+set -euo pipefail
+BIN=$1 VENV=$2 W=$3 SIM_BAG=$4 POINTS=$5
+cd "$(dirname "$0")/../.."
+# shellcheck disable=SC1091
+source "$VENV/env.sh"
+PY="$VENV/bin/python"
+export FLUIDRIG_LOOPBACK_ONLY=1
+mkdir -p "$W"
+
+wait_for() { # FILE TEXT SECONDS
+    for _ in $(seq 1 $(( $3 * 10 ))); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+    echo "record_test.sh: no '$2' in $1 after $3 s:"; cat "$1"; return 1
+}
+frames_of() { "$PY" -c 'import sys, yaml
+m = yaml.safe_load(open(sys.argv[1] + "/metadata.yaml"))["rosbag2_bagfile_information"]
+print(next(t["message_count"] for t in m["topics_with_message_count"] if t["topic_metadata"]["name"] == "/clock"))' "$1"; }
+
+echo "== run --record with a live subscriber"
+"$PY" tests/ros/bag_client.py listen "$W/live.json" --idle 4 > "$W/listen_live.log" 2>&1 &
+L=$!
+wait_for "$W/listen_live.log" listening 60
+"$BIN" run config/scenes/ros_test_tank.yaml --record "$W/live_bag" > "$W/node.log" 2>&1 &
+N=$!
+wait_for "$W/node.log" "recording to" 60
+sleep 8
+kill -INT "$N"
+rc=0; wait "$N" || rc=$?
+cat "$W/node.log"
+[ "$rc" = 0 ] || { echo "record_test.sh: the node exited $rc after SIGINT"; exit 1; }
+grep -q "recorded .* frames" "$W/node.log" || { echo "record_test.sh: the node did not report the recording"; exit 1; }
+wait "$L"; cat "$W/listen_live.log"
+"$PY" tests/ros/check_bag.py "$W/live_bag" --frames "$(frames_of "$W/live_bag")" --points "$POINTS" \
+    --fields x,y,z,speed --out "$W/live_last.bin"
+"$PY" tests/ros/bag_client.py compare "$W/live_bag" "$W/live.json" --live --min-frames 10
+
+echo "== replay"
+"$PY" tests/ros/bag_client.py listen "$W/replay.json" --idle 4 > "$W/listen_replay.log" 2>&1 &
+L=$!
+wait_for "$W/listen_replay.log" listening 60
+rc=0; "$BIN" replay "$SIM_BAG" --rate 2 --delay 3 || rc=$?
+[ "$rc" = 0 ] || { echo "record_test.sh: replay exited $rc"; exit 1; }
+wait "$L"; cat "$W/listen_replay.log"
+"$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay.json" --replay
+
+echo "== replay --start 0.25 (the latched /tf_static from before the start comes first)"
+"$PY" tests/ros/bag_client.py listen "$W/replay_start.json" --idle 4 > "$W/listen_start.log" 2>&1 &
+L=$!
+wait_for "$W/listen_start.log" listening 60
+rc=0; "$BIN" replay "$SIM_BAG" --rate 4 --start 0.25 --delay 3 || rc=$?
+[ "$rc" = 0 ] || { echo "record_test.sh: replay --start exited $rc"; exit 1; }
+wait "$L"; cat "$W/listen_start.log"
+"$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay_start.json" --replay --start 0.25
+echo "record_test.sh: all runs passed"
