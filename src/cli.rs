@@ -187,6 +187,23 @@ enum BenchCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// What recording costs: the dam break without a recording, recording at 30 Hz of
+    /// simulated time and recording every step (zstd, lz4, none): time per step,
+    /// slowdown, bytes per frame (table and JSON).
+    Record {
+        /// Target fluid particle count.
+        #[arg(long, default_value_t = 100_000)]
+        particles: usize,
+        /// Timed steps per case.
+        #[arg(long, default_value_t = 100)]
+        steps: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Folder for record.json (and the bags while they are written).
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+    },
     /// The paper's 2D sampling experiment (table and SVG plot) and the sphere timing.
     Sampling2d {
         /// Folder for sampling2d.svg and sampling2d.json.
@@ -332,6 +349,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { which: BenchCommand::Stability { out, quick, threads } } => {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::stability::stability(&out, quick))
+        }
+        Command::Bench { which: BenchCommand::Record { particles, steps, threads, out } } => {
+            let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            if particles == 0 || steps == 0 || threads == 0 {
+                return Err(input_error("--particles, --steps and --threads must be at least 1"));
+            }
+            bench::record::record(particles, steps, threads, &out).map(|_| ())
         }
         Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
             let pool = thread_pool(threads)?;

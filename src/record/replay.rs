@@ -323,6 +323,32 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
     Ok(())
 }
 
+/// A message read back from a recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedMessage {
+    pub topic: String,
+    pub log_time: u64,
+    pub data: Vec<u8>,
+}
+
+/// Every message of one MCAP file in file order, and why reading stopped early (a file
+/// cut short: its last chunk was never finished).
+pub fn read_messages(file: &Path) -> anyhow::Result<(Vec<RecordedMessage>, Option<String>)> {
+    let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+    let mut out = Vec::new();
+    for m in messages(&bytes) {
+        match m {
+            Ok(m) => out.push(RecordedMessage {
+                topic: m.channel.topic.clone(),
+                log_time: m.log_time,
+                data: m.data.to_vec(),
+            }),
+            Err(e) => return Ok((out, Some(e.to_string()))),
+        }
+    }
+    Ok((out, None))
+}
+
 /// The messages of a (possibly cut short) MCAP file, in file order.
 fn messages(map: &[u8]) -> impl Iterator<Item = mcap::McapResult<mcap::Message<'static>>> + '_ {
     let stream = mcap::MessageStream::new_with_options(map, mcap::read::Options::IgnoreEndMagic.into());
