@@ -187,16 +187,20 @@ enum BenchCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// What recording costs: the dam break without a recording, recording at 30 Hz of
-    /// simulated time and recording every step (zstd, lz4, none): time per step,
-    /// slowdown, bytes per frame (table and JSON).
+    /// What recording costs: the dam break in alternating blocks without a recording and
+    /// recording every step (zstd, lz4, none chunks): time per step, slowdown, cost per
+    /// frame, bytes per frame, and the slowdown at 30 frames per simulated second (table
+    /// and JSON).
     Record {
         /// Target fluid particle count.
         #[arg(long, default_value_t = 100_000)]
         particles: usize,
-        /// Timed steps per case.
-        #[arg(long, default_value_t = 100)]
+        /// Steps per block.
+        #[arg(long, default_value_t = 20)]
         steps: usize,
+        /// Turns (each case runs one block per turn).
+        #[arg(long, default_value_t = 5)]
+        turns: usize,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -350,12 +354,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::stability::stability(&out, quick))
         }
-        Command::Bench { which: BenchCommand::Record { particles, steps, threads, out } } => {
+        Command::Bench { which: BenchCommand::Record { particles, steps, turns, threads, out } } => {
             let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            if particles == 0 || steps == 0 || threads == 0 {
-                return Err(input_error("--particles, --steps and --threads must be at least 1"));
+            if particles == 0 || steps == 0 || turns == 0 || threads == 0 {
+                return Err(input_error("--particles, --steps, --turns and --threads must be at least 1"));
             }
-            bench::record::record(particles, steps, threads, &out).map(|_| ())
+            bench::record::record(particles, steps, turns, threads, &out).map(|_| ())
         }
         Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
             let pool = thread_pool(threads)?;

@@ -1,17 +1,19 @@
 //! `fluidrig bench record`: what recording costs the simulation. The speed benchmark's
-//! dam break at about N fluid particles runs a fixed number of steps without a
-//! recording, then recording frames at 30 Hz of simulated time (what `simulate
-//! --record` and the node do by default) and recording every step (the most frames the
-//! physics can make, each a full x y z speed cloud), with each chunk compression.
-//! Reported: wall time per step and the slowdown, frames per wall second, bytes per
-//! frame on disk and before compression, the time the physics waited for the writer.
-//! The cloud is packed on the physics thread (as in the node); everything else happens
-//! on the recorder thread, which shares the cores with the physics.
+//! dam break at about N fluid particles is built once and stepped on, in blocks of a
+//! few steps that take turns: no recording, then recording every step (the most frames
+//! the physics can make, each a full x y z speed cloud) with zstd, lz4 and no chunk
+//! compression; the turns repeat, and each case's median block is compared with the
+//! median block without recording (the machine's speed drifts; neighbours in time are
+//! compared). The cloud is packed on the physics thread (as in the node); serialising,
+//! compressing and writing happen on the recorder thread, which shares the cores.
+//!
+//! Recording at 30 frames per simulated second (the default) costs one frame per
+//! 1 / (30 dt) steps: its slowdown follows from the measured cost of a frame.
 
 use crate::record::bag::ChunkCompression;
 use crate::record::{RecordOptions, Recorder};
 use crate::ros::node::Config;
-use crate::ros::physics::{frame_due, next_frame_time, Frame};
+use crate::ros::physics::Frame;
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context};
 use serde::Serialize;
@@ -20,123 +22,171 @@ use std::time::Instant;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RecordRow {
-    pub case: String,
     pub compression: Option<String>,
-    /// Frames per simulated second asked for (None: every step).
-    pub rate_hz: Option<f64>,
-    pub steps: usize,
-    pub frames: u64,
-    pub wall_s: f64,
+    /// Blocks of `steps_per_block` steps.
+    pub blocks: usize,
+    pub steps_per_block: usize,
+    /// Median over the blocks.
     pub ms_per_step: f64,
-    /// Against the run without a recording.
+    /// Against the median block without recording.
     pub slowdown_percent: f64,
+    /// What one recorded frame adds to the physics, ms (median step difference).
+    pub ms_per_frame: f64,
+    /// Packing the cloud and queueing the frame on the physics thread, ms per frame.
+    pub capture_ms_per_frame: f64,
+    pub frames: u64,
     pub frames_per_wall_s: f64,
     pub bytes_per_frame_on_disk: f64,
     pub bytes_per_frame_raw: f64,
     pub physics_waited_s: f64,
-    /// Closing the bag after the last step (writing what is queued, the summary).
+    /// Closing a block's bag (writing what is queued, the summary), median, s.
     pub close_s: f64,
 }
 
-/// Runs the cases on `threads` workers; writes `DIR/record.json`.
-pub fn record(target: usize, steps: usize, threads: usize, out_dir: &Path) -> anyhow::Result<Vec<RecordRow>> {
+#[derive(Debug, Clone, Serialize)]
+pub struct RecordBench {
+    pub fluid_particles: usize,
+    pub threads: usize,
+    pub mean_dt_s: f64,
+    pub rows: Vec<RecordRow>,
+    /// Derived: recording at 30 Hz of simulated time with zstd.
+    pub steps_per_frame_at_30_hz: f64,
+    pub slowdown_percent_at_30_hz: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        0.0
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Runs `reps` turns of blocks of `steps` steps on `threads` workers; writes
+/// `DIR/record.json`.
+pub fn record(target: usize, steps: usize, reps: usize, threads: usize, out_dir: &Path) -> anyhow::Result<RecordBench> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let scene = super::speed_scene(target)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("worker threads")?;
-    let cases: [(&str, Option<ChunkCompression>, Option<f64>); 5] = [
-        ("no recording", None, None),
-        ("30 Hz of simulated time", Some(ChunkCompression::Zstd), Some(30.0)),
-        ("every step", Some(ChunkCompression::Zstd), None),
-        ("every step", Some(ChunkCompression::Lz4), None),
-        ("every step", Some(ChunkCompression::None), None),
-    ];
-    let mut rows: Vec<RecordRow> = Vec::new();
-    let mut particles = 0;
-    for (k, (case, compression, rate)) in cases.into_iter().enumerate() {
-        let bag = out_dir.join(format!("record_bench_bag_{k}"));
-        let _ = std::fs::remove_dir_all(&bag);
-        let row = pool.install(|| -> anyhow::Result<RecordRow> {
-            let mut sim = Simulation::new(&scene)?;
-            particles = sim.world.fluid.len();
-            for _ in 0..5 {
-                sim.step(f64::INFINITY)?;
-            }
-            let config = Config::defaults(out_dir.to_path_buf());
-            let layout = config.layout();
-            let recorder = match compression {
-                Some(c) => Some(Recorder::start(RecordOptions::new(&bag, c)).map_err(|e| anyhow!("{e}"))?),
-                None => None,
-            };
-            let mut next = next_frame_time(sim.t, rate.unwrap_or(1.0));
-            let t0 = Instant::now();
-            for _ in 0..steps {
-                sim.step(f64::INFINITY)?;
-                let due = match rate {
-                    Some(r) => frame_due(sim.t, next, r),
-                    None => true,
+    let cases = [None, Some(ChunkCompression::Zstd), Some(ChunkCompression::Lz4), Some(ChunkCompression::None)];
+    pool.install(|| -> anyhow::Result<RecordBench> {
+        let mut sim = Simulation::new(&scene)?;
+        for _ in 0..5 {
+            sim.step(f64::INFINITY)?;
+        }
+        let config = Config::defaults(out_dir.to_path_buf());
+        let layout = config.layout();
+        let (t_start, steps_start) = (sim.t, sim.steps);
+        // Per case and block: ms/step, capture s, frames, wall s, disk and raw bytes, waited s, close s.
+        let mut blocks: Vec<Vec<[f64; 8]>> = vec![Vec::new(); cases.len()];
+        for rep in 0..reps {
+            for (k, c) in cases.iter().enumerate() {
+                let bag = out_dir.join(format!("record_bench_bag_{rep}_{k}"));
+                let _ = std::fs::remove_dir_all(&bag);
+                let recorder = match c {
+                    Some(c) => Some(Recorder::start(RecordOptions::new(&bag, *c)).map_err(|e| anyhow!("{e}"))?),
+                    None => None,
                 };
-                if let (Some(r), true) = (&recorder, due) {
-                    if let Some(hz) = rate {
-                        next = next_frame_time(sim.t, hz);
+                let mut capture = 0.0;
+                let t0 = Instant::now();
+                for _ in 0..steps {
+                    sim.step(f64::INFINITY)?;
+                    if let Some(r) = &recorder {
+                        let t1 = Instant::now();
+                        r.record(&Frame::capture(&sim, Some(&layout), &config.world_frame, false));
+                        capture += t1.elapsed().as_secs_f64();
                     }
-                    r.record(&Frame::capture(&sim, Some(&layout), &config.world_frame, false));
                 }
+                let wall = t0.elapsed().as_secs_f64();
+                let t2 = Instant::now();
+                let summary = recorder.map(|r| r.finish()).transpose().map_err(|e| anyhow!("{e}"))?;
+                let close = t2.elapsed().as_secs_f64();
+                let _ = std::fs::remove_dir_all(&bag);
+                let (frames, disk, raw, waited) = summary.map_or((0.0, 0.0, 0.0, 0.0), |s| {
+                    (s.frames as f64, s.file_bytes as f64, s.stats.payload_bytes as f64, s.physics_waited_s)
+                });
+                blocks[k].push([wall * 1e3 / steps as f64, capture, frames, wall, disk, raw, waited, close]);
             }
-            let wall = t0.elapsed().as_secs_f64();
-            let t1 = Instant::now();
-            let summary = recorder.map(|r| r.finish()).transpose().map_err(|e| anyhow!("{e}"))?;
-            let close_s = t1.elapsed().as_secs_f64();
-            let _ = std::fs::remove_dir_all(&bag);
-            let frames = summary.as_ref().map_or(0, |s| s.frames);
-            let per = |b: u64| if frames > 0 { b as f64 / frames as f64 } else { 0.0 };
-            Ok(RecordRow {
-                case: case.to_string(),
-                compression: compression.map(|c| format!("{c:?}").to_lowercase()),
-                rate_hz: rate,
-                steps,
-                frames,
-                wall_s: wall,
-                ms_per_step: wall * 1e3 / steps as f64,
-                slowdown_percent: 0.0,
-                frames_per_wall_s: frames as f64 / wall,
-                bytes_per_frame_on_disk: summary.as_ref().map_or(0.0, |s| per(s.file_bytes)),
-                bytes_per_frame_raw: summary.as_ref().map_or(0.0, |s| per(s.stats.payload_bytes)),
-                physics_waited_s: summary.as_ref().map_or(0.0, |s| s.physics_waited_s),
-                close_s,
-            })
-        })?;
-        rows.push(row);
-    }
-    let base = rows[0].ms_per_step;
-    for r in &mut rows {
-        r.slowdown_percent = 100.0 * (r.ms_per_step / base - 1.0);
-    }
+        }
+        let mean_dt = (sim.t - t_start) / (sim.steps - steps_start).max(1) as f64;
+        let col = |k: usize, i: usize| -> Vec<f64> { blocks[k].iter().map(|b| b[i]).collect() };
+        let base = median(&mut col(0, 0));
+        let mut rows = Vec::new();
+        for (k, c) in cases.iter().enumerate() {
+            let ms = median(&mut col(k, 0));
+            let frames: f64 = col(k, 2).iter().sum();
+            let wall: f64 = col(k, 3).iter().sum();
+            let per = |i: usize| if frames > 0.0 { col(k, i).iter().sum::<f64>() / frames } else { 0.0 };
+            rows.push(RecordRow {
+                compression: c.map(|c| format!("{c:?}").to_lowercase()),
+                blocks: reps,
+                steps_per_block: steps,
+                ms_per_step: ms,
+                slowdown_percent: 100.0 * (ms / base - 1.0),
+                ms_per_frame: if c.is_some() { ms - base } else { 0.0 },
+                capture_ms_per_frame: per(1) * 1e3,
+                frames: frames as u64,
+                frames_per_wall_s: frames / wall,
+                bytes_per_frame_on_disk: per(4),
+                bytes_per_frame_raw: per(5),
+                physics_waited_s: col(k, 6).iter().sum(),
+                close_s: median(&mut col(k, 7)),
+            });
+        }
+        let steps_per_frame = 1.0 / (30.0 * mean_dt);
+        let zstd_frame_ms = rows[1].ms_per_frame.max(0.0);
+        let bench = RecordBench {
+            fluid_particles: sim.world.fluid.len(),
+            threads,
+            mean_dt_s: mean_dt,
+            steps_per_frame_at_30_hz: steps_per_frame,
+            slowdown_percent_at_30_hz: 100.0 * zstd_frame_ms / (steps_per_frame * base),
+            rows,
+        };
+        print_table(&bench, steps, reps);
+        let path = out_dir.join("record.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&bench)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("written {}", path.display());
+        Ok(bench)
+    })
+}
+
+fn print_table(b: &RecordBench, steps: usize, reps: usize) {
     println!(
-        "recording cost: dam break, {particles} fluid particles, {threads} threads, {steps} steps per case \
-         (clouds x y z speed, {} bytes per point)",
-        16
+        "recording cost: dam break, {} fluid particles, {} threads, {reps} turns of {steps}-step blocks \
+         (a frame every step: x y z speed clouds, 16 bytes per point; medians of the blocks)",
+        b.fluid_particles, b.threads
     );
     println!(
-        "{:<26} {:>6} {:>7} {:>9} {:>9} {:>10} {:>13} {:>13} {:>9}",
-        "case", "chunks", "frames", "ms/step", "slowdown", "frames/s", "B/frame disk", "B/frame raw", "waited s"
+        "{:<8} {:>9} {:>9} {:>9} {:>10} {:>10} {:>13} {:>13} {:>9}",
+        "chunks",
+        "ms/step",
+        "slowdown",
+        "ms/frame",
+        "capture ms",
+        "frames/s",
+        "B/frame disk",
+        "B/frame raw",
+        "waited s"
     );
-    for r in &rows {
+    for r in &b.rows {
         println!(
-            "{:<26} {:>6} {:>7} {:>9.2} {:>8.1}% {:>10.2} {:>13.0} {:>13.0} {:>9.2}",
-            r.case,
-            r.compression.as_deref().unwrap_or("-"),
-            r.frames,
+            "{:<8} {:>9.2} {:>8.1}% {:>9.2} {:>10.2} {:>10.2} {:>13.0} {:>13.0} {:>9.2}",
+            r.compression.as_deref().unwrap_or("no rec."),
             r.ms_per_step,
             r.slowdown_percent,
+            r.ms_per_frame,
+            r.capture_ms_per_frame,
             r.frames_per_wall_s,
             r.bytes_per_frame_on_disk,
             r.bytes_per_frame_raw,
             r.physics_waited_s
         );
     }
-    let path = out_dir.join("record.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&rows)?)
-        .with_context(|| format!("writing {}", path.display()))?;
-    println!("written {}", path.display());
-    Ok(rows)
+    println!(
+        "at 30 frames per simulated second (mean dt {:.2e} s): a frame every {:.0} steps, slowdown {:.3} % (zstd)",
+        b.mean_dt_s, b.steps_per_frame_at_30_hz, b.slowdown_percent_at_30_hz
+    );
 }
