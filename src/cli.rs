@@ -76,6 +76,15 @@ enum Command {
         #[arg(skip)]
         ros_args: Vec<String>,
     },
+    /// Make a recording cut short (SIGKILL) whole again: its readable messages into a
+    /// complete MCAP file (summary, index, footer) that rosbags and `ros2 bag` read.
+    Reindex {
+        /// The rosbag2 directory.
+        bag: PathBuf,
+        /// Chunk compression of the rewritten file.
+        #[arg(long, value_enum, default_value = "zstd")]
+        compression: ChunkCompression,
+    },
     /// Run a scene as the ROS 2 node `fluidrig` (topics, services, parameters); ROS
     /// arguments follow `--ros-args` (`-p name:=value`, `--params-file F`, `-r __ns:=/x`,
     /// `-r __node:=name`, remaps). Stops on SIGINT or SIGTERM.
@@ -298,6 +307,18 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             simulate(scene, duration, report, threads, record)
         }
         Command::Check { scene } => check(scene),
+        Command::Reindex { bag, compression } => {
+            use crate::record::reindex::{reindex, Reindexed};
+            match reindex(&bag, compression)? {
+                Reindexed::AlreadyComplete => println!("{}: already complete, left as it is", bag.display()),
+                Reindexed::Rewritten { messages, cut } => println!(
+                    "{}: rewritten with its {messages} whole messages{}",
+                    bag.display(),
+                    cut.map(|c| format!(" (the old file stopped there: {c})")).unwrap_or_default()
+                ),
+            }
+            Ok(())
+        }
         Command::Run { scene, threads, republish_hz, record, compression, ros_args } => {
             if threads == Some(0) {
                 return Err(input_error("--threads: must be at least 1, got 0"));

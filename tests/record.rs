@@ -177,6 +177,20 @@ fn sigkill_leaves_every_closed_chunk_readable() {
     assert!(frames >= 20);
     let log = check_bag(&venv, &bag, frames, "x,y,z,speed", &dir.join("last.bin"), true);
     println!("{log}");
+
+    // `reindex` makes it whole: rosbags (which needs the summary) then reads all of it.
+    let out = fluidrig(&["reindex", bag.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("rewritten with its"),
+        "reindex failed:\n{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let kept = recorded_frames(&bag).expect("metadata.yaml rewritten");
+    assert!(kept >= frames, "reindex kept {kept} frames, metadata counted {frames} before");
+    check_bag(&venv, &bag, kept, "x,y,z,speed", &dir.join("last.bin"), false);
+    let again = fluidrig(&["reindex", bag.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("already complete"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -268,6 +282,7 @@ fn bad_recording_and_replay_input_is_refused_with_a_reason() {
         ),
         (vec!["run".into(), SCENE.into(), "--record".into(), dir.display().to_string()], "already exists"),
         (vec!["replay".into(), dir.join("nothing").display().to_string()], "metadata.yaml"),
+        (vec!["reindex".into(), dir.display().to_string()], "no metadata.yaml"),
         (vec!["replay".into(), dir.display().to_string()], "a rosbag2 directory"),
         (
             vec!["replay".into(), dir.display().to_string(), "--rate".into(), "0".into()],

@@ -36,8 +36,7 @@ fn frame(t: f64, changed: bool) -> Frame {
 fn a_cut_short_file_reads_up_to_its_last_whole_chunk() {
     let dir = temp_dir("format-cut");
     let bag = dir.join("bag");
-    let topics =
-        vec![TopicInfo { name: "/clock".into(), ros_type: Topic::Clock.ros_type(), qos: Topic::Clock.qos(false) }];
+    let topics = vec![TopicInfo::new("/clock", &Topic::Clock.ros_type(), Topic::Clock.qos(false))];
     let mut w = BagWriter::create(&bag, topics, ChunkCompression::Zstd, BTreeMap::new()).expect("bag");
     let msg = |k: u64| cdr(&FrameMessages::of(frame(k as f64 * 0.01, false)).clock).expect("cdr");
     // Three chunks of ten messages, then a fourth chunk that is never closed.

@@ -37,6 +37,15 @@ pub struct TopicInfo {
     /// `pkg/msg/Type`.
     pub ros_type: String,
     pub qos: Qos,
+    /// Schema encoding and text for a type fluidrig does not know (a reindexed foreign
+    /// bag); `None`: from [`super::msgdef`].
+    pub schema: Option<(String, Vec<u8>)>,
+}
+
+impl TopicInfo {
+    pub fn new(name: &str, ros_type: &str, qos: Qos) -> TopicInfo {
+        TopicInfo { name: name.to_string(), ros_type: ros_type.to_string(), qos, schema: None }
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -63,7 +72,9 @@ pub struct BagStats {
 
 pub struct BagWriter {
     dir: PathBuf,
+    /// The file being written, and its name in metadata.yaml.
     file: PathBuf,
+    file_name: String,
     mcap: mcap::Writer<BufWriter<File>>,
     topics: Vec<TopicInfo>,
     channels: Vec<u16>,
@@ -198,7 +209,20 @@ impl BagWriter {
             .ok()
             .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
             .unwrap_or_else(|| "recording".into());
-        let file = dir.join(format!("{stem}_0.mcap"));
+        let name = format!("{stem}_0.mcap");
+        BagWriter::create_in(dir, &dir.join(&name), &name, topics, compression, custom_data)
+    }
+
+    /// Writes `file` in `dir`, named `file_name` in `dir/metadata.yaml`.
+    pub fn create_in(
+        dir: &Path,
+        file: &Path,
+        file_name: &str,
+        topics: Vec<TopicInfo>,
+        compression: ChunkCompression,
+        custom_data: BTreeMap<String, String>,
+    ) -> Result<BagWriter, BagError> {
+        let file = file.to_path_buf();
         let out = BufWriter::with_capacity(1 << 20, File::create(&file).map_err(io(&file))?);
         let options = mcap::WriteOptions::new()
             .profile("ros2")
@@ -215,12 +239,16 @@ impl BagWriter {
         let mut channels = Vec::new();
         let mut schemas: BTreeMap<String, u16> = BTreeMap::new();
         for t in &topics {
-            let text = super::msgdef::schema_text(&t.ros_type)
-                .ok_or_else(|| BagError::Input(format!("no message definition for {}", t.ros_type)))?;
+            let (encoding, text) = match &t.schema {
+                Some(s) => s.clone(),
+                None => super::msgdef::schema_text(&t.ros_type)
+                    .map(|s| ("ros2msg".to_string(), s.into_bytes()))
+                    .ok_or_else(|| BagError::Input(format!("no message definition for {}", t.ros_type)))?,
+            };
             let schema = match schemas.get(&t.ros_type) {
                 Some(&id) => id,
                 None => {
-                    let id = mcap.add_schema(&t.ros_type, "ros2msg", text.as_bytes()).map_err(mcap_err)?;
+                    let id = mcap.add_schema(&t.ros_type, &encoding, &text).map_err(mcap_err)?;
                     schemas.insert(t.ros_type.clone(), id);
                     id
                 }
@@ -235,6 +263,7 @@ impl BagWriter {
         let w = BagWriter {
             dir: dir.to_path_buf(),
             file,
+            file_name: file_name.to_string(),
             mcap,
             topics,
             channels,
@@ -252,6 +281,11 @@ impl BagWriter {
 
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+
+    /// Replaces `metadata.yaml`'s `custom_data` (from the next write of it on).
+    pub fn set_custom_data(&mut self, custom_data: BTreeMap<String, String>) {
+        self.custom_data = custom_data;
     }
 
     /// Adds one serialized message (CDR with its encapsulation header).
@@ -325,7 +359,7 @@ impl BagWriter {
     fn information(&self, s: &BagStats) -> BagInformation {
         let start = s.start_ns.unwrap_or(0);
         let duration = s.end_ns.saturating_sub(start);
-        let file_name = self.file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let file_name = self.file_name.clone();
         BagInformation {
             version: 9,
             storage_identifier: "mcap",

@@ -10,6 +10,7 @@
 
 pub mod bag;
 pub mod msgdef;
+pub mod reindex;
 pub mod replay;
 
 use crate::ros::physics::Frame;
@@ -99,11 +100,7 @@ impl Recorder {
         let topics = Topic::ALL
             .iter()
             .zip(&opts.names)
-            .map(|(t, name)| TopicInfo {
-                name: name.clone(),
-                ros_type: t.ros_type(),
-                qos: t.qos(opts.cloud_best_effort),
-            })
+            .map(|(t, name)| TopicInfo::new(name, &t.ros_type(), t.qos(opts.cloud_best_effort)))
             .collect();
         let mut custom = opts.custom_data.clone();
         custom.insert("recorded_by".into(), format!("fluidrig {}", env!("CARGO_PKG_VERSION")));

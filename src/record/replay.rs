@@ -54,9 +54,12 @@ pub struct BagTopic {
 pub struct BagMetadata {
     pub files: Vec<PathBuf>,
     pub topics: Vec<BagTopic>,
+    pub custom_data: BTreeMap<String, String>,
 }
 
-fn qos_of(v: &serde_yaml::Value) -> Option<Qos> {
+/// The first offered QoS of a topic: metadata.yaml's list (format 9) or YAML text
+/// (format 8, and MCAP channel metadata).
+pub fn qos_of(v: &serde_yaml::Value) -> Option<Qos> {
     let first = match v {
         serde_yaml::Value::String(s) => serde_yaml::from_str::<serde_yaml::Value>(s).ok()?.get(0)?.clone(),
         other => other.get(0)?.clone(),
@@ -73,7 +76,11 @@ impl BagMetadata {
     /// Reads `DIR/metadata.yaml`; a lone `.mcap` file stands for itself.
     pub fn read(path: &Path) -> anyhow::Result<BagMetadata> {
         if path.is_file() {
-            return Ok(BagMetadata { files: vec![path.to_path_buf()], topics: Vec::new() });
+            return Ok(BagMetadata {
+                files: vec![path.to_path_buf()],
+                topics: Vec::new(),
+                custom_data: BTreeMap::new(),
+            });
         }
         let meta = path.join("metadata.yaml");
         let text = std::fs::read_to_string(&meta).map_err(|e| {
@@ -110,7 +117,12 @@ impl BagMetadata {
                 count: t.get("message_count").and_then(|c| c.as_u64()).unwrap_or(0),
             });
         }
-        Ok(BagMetadata { files, topics })
+        let custom_data = info
+            .get("custom_data")
+            .and_then(|c| c.as_mapping())
+            .map(|m| m.iter().filter_map(|(k, v)| Some((k.as_str()?.to_string(), v.as_str()?.to_string()))).collect())
+            .unwrap_or_default();
+        Ok(BagMetadata { files, topics, custom_data })
     }
 }
 
@@ -350,7 +362,7 @@ pub fn read_messages(file: &Path) -> anyhow::Result<(Vec<RecordedMessage>, Optio
 }
 
 /// The messages of a (possibly cut short) MCAP file, in file order.
-fn messages(map: &[u8]) -> impl Iterator<Item = mcap::McapResult<mcap::Message<'static>>> + '_ {
+pub fn messages(map: &[u8]) -> impl Iterator<Item = mcap::McapResult<mcap::Message<'static>>> + '_ {
     let stream = mcap::MessageStream::new_with_options(map, mcap::read::Options::IgnoreEndMagic.into());
     let (ok, err) = match stream {
         Ok(s) => (Some(s), None),
