@@ -296,6 +296,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
             }
             for (topic, data) in &latest {
                 publish(topic, data)?;
+                sent += 1;
             }
         }
         let wall0 = Instant::now();

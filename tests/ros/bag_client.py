@@ -1,16 +1,18 @@
 """rclpy side of the recording tests: listen to fluidrig's topics as raw bytes, then
 compare what arrived with a recording.
 
-    bag_client.py listen OUT.json [--idle S] [--timeout S]
+    bag_client.py listen OUT.json [--idle S] [--timeout S] [--topics NAME:TYPE,...]
         Subscribes (raw CDR) to /clock, fluid/particles, rigid/poses, /tf, /tf_static;
         prints `listening` once subscribed and stops when nothing came for S seconds
         after the first message. Writes every message (topic, hex bytes) to OUT.json.
-    bag_client.py compare BAG OUT.json --live|--replay [--min-frames N] [--start S]
+    bag_client.py compare BAG OUT.json --live|--replay|--foreign [--min-frames N] [--start S]
         --live: every message the node published is in the bag, byte for byte (the
         recording holds the bytes the node sends), at least N frames of it arrived.
         --replay: the replay delivered the bag, every message in order, byte for byte,
         with a strictly increasing /clock; with --start S, from S seconds on, after the
         newest /tf_static from before S.
+        --foreign: a bag another tool wrote, without /clock: its topics as recorded and
+        one synthesized /clock tick per log time.
 
 Prints `ok: ...` per check and `bag_client: all checks passed`.
 """
@@ -37,16 +39,18 @@ def check(cond, what):
         failures.append(what)
 
 
+def message_class(ros_type):
+    import importlib
+    pkg, _, name = ros_type.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
 def listen(a):
     import rclpy
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import PointCloud2
-    from geometry_msgs.msg import PoseArray
-    from tf2_msgs.msg import TFMessage
 
-    types = {"/clock": Clock, "/fluid/particles": PointCloud2, "/rigid/poses": PoseArray,
-             "/tf": TFMessage, "/tf_static": TFMessage}
+    topics = dict(t.split(":", 1) for t in a.topics.split(",")) if a.topics else TOPICS
+    types = {t: message_class(ty) for t, ty in topics.items()}
     rclpy.init()
     node = rclpy.create_node("bag_listener")
     got, first, last = [], [None], [time.monotonic()]
@@ -73,7 +77,7 @@ def listen(a):
             break
     with open(a.out, "w") as f:
         json.dump(got, f)
-    counts = {t: sum(1 for x, _ in got if x == t) for t in TOPICS}
+    counts = {t: sum(1 for x, _ in got if x == t) for t in topics}
     print(f"received {len(got)} messages: {counts}", flush=True)
     node.destroy_node()
     # rclpy 9 can abort at interpreter exit while the executor winds down.
@@ -105,7 +109,19 @@ def compare(a):
     per_got = {t: [h for x, h in got if x == t] for t in TOPICS}
     clocks = [store.deserialize_cdr(bytes.fromhex(h), TOPICS["/clock"]).clock for h in per_got["/clock"]]
     clock_ns = [c.sec * 1_000_000_000 + c.nanosec for c in clocks]
-    if a.live:
+    if a.foreign:
+        # A bag without /clock: every topic as recorded, and a /clock tick per log time.
+        topics = sorted({x for x, _, _ in bag})
+        for t in topics:
+            # RTPS pads every payload to 4 bytes and the receiver keeps the padding: a bag
+            # written without it (rosbags) arrives as its bytes plus up to 3 zeros.
+            mine = [h + "00" * (-(len(h) // 2) % 4) for x, h, _ in bag if x == t]
+            theirs = [h for x, h in got if x == t]
+            check(theirs == mine, f"replay {t}: {len(theirs)} of {len(mine)} messages, in order, byte for byte "
+                                  "(plus the wire's padding to 4)")
+        logs = sorted({log for _, _, log in bag})
+        check(clock_ns == logs, f"replay: a /clock tick at each of the {len(logs)} log times ({len(clock_ns)} received)")
+    elif a.live:
         for t in TOPICS:
             recorded = set(per_bag[t])
             missing = [h for h in per_got[t] if h not in recorded]
@@ -136,12 +152,14 @@ def main():
     lp.add_argument("out")
     lp.add_argument("--idle", type=float, default=3.0)
     lp.add_argument("--timeout", type=float, default=90.0)
+    lp.add_argument("--topics", default="", help="NAME:pkg/msg/Type,... instead of fluidrig's five")
     cp = sub.add_parser("compare")
     cp.add_argument("bag")
     cp.add_argument("got")
     mode = cp.add_mutually_exclusive_group(required=True)
     mode.add_argument("--live", action="store_true")
     mode.add_argument("--replay", action="store_true")
+    mode.add_argument("--foreign", action="store_true")
     cp.add_argument("--min-frames", type=int, default=10)
     cp.add_argument("--start", type=float, default=0.0, help="the replay's --start")
     a = ap.parse_args()

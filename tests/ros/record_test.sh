@@ -56,4 +56,24 @@ rc=0; "$BIN" replay "$SIM_BAG" --rate 4 --start 0.25 --delay 3 || rc=$?
 [ "$rc" = 0 ] || { echo "record_test.sh: replay --start exited $rc"; exit 1; }
 wait "$L"; cat "$W/listen_start.log"
 "$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay_start.json" --replay --start 0.25
+echo "== replay of a bag rosbags wrote (std_msgs/String, no /clock)"
+"$PY" - "$W/foreign_bag" <<'PYEOF'
+import sys
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+store = get_typestore(Stores.ROS2_KILTED)
+String = store.types["std_msgs/msg/String"]
+with Writer(sys.argv[1], version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
+    for k in range(6):
+        w.write(c, 1_000_000_000 + k * 50_000_000, store.serialize_cdr(String(data=f"hello {k}" * (k + 1)), "std_msgs/msg/String"))
+PYEOF
+"$PY" tests/ros/bag_client.py listen "$W/foreign.json" --idle 4 --topics /chatter:std_msgs/msg/String,/clock:rosgraph_msgs/msg/Clock \
+    > "$W/listen_foreign.log" 2>&1 &
+L=$!
+wait_for "$W/listen_foreign.log" listening 60
+rc=0; "$BIN" replay "$W/foreign_bag" --delay 3 || rc=$?
+[ "$rc" = 0 ] || { echo "record_test.sh: replay of the rosbags bag exited $rc"; exit 1; }
+wait "$L"; cat "$W/listen_foreign.log"
+"$PY" tests/ros/bag_client.py compare "$W/foreign_bag" "$W/foreign.json" --foreign
 echo "record_test.sh: all runs passed"
