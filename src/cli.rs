@@ -335,7 +335,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             if !(rate.is_finite() && rate > 0.0) {
                 return Err(input_error(format!("--rate: must be a positive factor, got {rate}")));
             }
-            if !(start.is_finite() && start >= 0.0) || !(delay.is_finite() && delay >= 0.0) {
+            if ![start, delay].iter().all(|s| s.is_finite() && *s >= 0.0) {
                 return Err(input_error("--start and --delay: must be seconds >= 0"));
             }
             let opts = crate::record::replay::ReplayOptions { rate, looping, start_s: start, delay_s: delay };

@@ -4,10 +4,10 @@
 //! namespace. The Python checks are tests/ros/check_bag.py and tests/ros/bag_client.py.
 
 mod common;
-use common::{fluidrig, repo_path, temp_dir};
+use common::{fluidrig, repo_path, ros_venv, temp_dir};
 use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -17,17 +17,6 @@ const SCENE: &str = "config/scenes/ros_test_tank.yaml";
 /// One test at a time here: they share the Python environment (built on first use) and
 /// two cores.
 static SERIAL: Mutex<()> = Mutex::new(());
-
-fn venv() -> PathBuf {
-    let venv = repo_path("target/ros-venv");
-    let ok = Command::new("bash")
-        .arg(repo_path("tests/ros/setup_venv.sh"))
-        .arg(&venv)
-        .status()
-        .expect("bash runs tests/ros/setup_venv.sh");
-    assert!(ok.success(), "tests/ros/setup_venv.sh failed: the Python readers cannot be installed");
-    venv
-}
 
 /// Runs a Python script of tests/ros in the venv; its output, and whether it passed.
 fn python(venv: &Path, script: &str, args: &[String]) -> (bool, String) {
@@ -83,7 +72,7 @@ fn read_f32(path: &Path) -> Vec<f32> {
 #[test]
 fn simulate_records_what_the_simulation_computed() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = venv();
+    let venv = ros_venv();
     let dir = temp_dir("record-sim");
     let bag = dir.join("bag");
     let out = fluidrig(&["simulate", SCENE, "--duration", "0.2", "--threads", "2", "--record", bag.to_str().unwrap()]);
@@ -164,7 +153,7 @@ fn long_recording(bag: &Path, frames: usize) -> std::process::Child {
 #[test]
 fn sigkill_leaves_every_closed_chunk_readable() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = venv();
+    let venv = ros_venv();
     let dir = temp_dir("record-kill");
     let bag = dir.join("bag");
     // Chunks close every second of wall time: 20 frames span at least two.
@@ -197,7 +186,7 @@ fn sigkill_leaves_every_closed_chunk_readable() {
 #[test]
 fn sigterm_and_sigint_close_the_bag() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = venv();
+    let venv = ros_venv();
     let dir = temp_dir("record-term");
     for signal in ["TERM", "INT"] {
         let bag = dir.join(format!("bag_{signal}"));
@@ -223,7 +212,7 @@ fn sigterm_and_sigint_close_the_bag() {
 #[test]
 fn node_recording_and_replay_reach_rclpy() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = venv();
+    let venv = ros_venv();
     let dir = temp_dir("record-ros");
     let sim_bag = dir.join("sim_bag");
     let out = fluidrig(&["simulate", SCENE, "--duration", "0.5", "--record", sim_bag.to_str().unwrap()]);

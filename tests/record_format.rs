@@ -32,6 +32,16 @@ fn frame(t: f64, changed: bool) -> Frame {
     }
 }
 
+/// The recording's MCAP file.
+fn mcap_file(bag: &std::path::Path) -> std::path::PathBuf {
+    std::fs::read_dir(bag)
+        .expect("dir")
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .expect("an .mcap file")
+}
+
 #[test]
 fn a_cut_short_file_reads_up_to_its_last_whole_chunk() {
     let dir = temp_dir("format-cut");
@@ -46,12 +56,7 @@ fn a_cut_short_file_reads_up_to_its_last_whole_chunk() {
             w.close_chunk().expect("chunk");
         }
     }
-    let file = std::fs::read_dir(&bag)
-        .expect("dir")
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .expect("an .mcap file");
+    let file = mcap_file(&bag);
     let closed_len = std::fs::metadata(&file).expect("size").len();
     for k in 30..35 {
         w.write(0, k * 10_000_000, &msg(k)).expect("write");
@@ -87,12 +92,7 @@ fn a_time_reset_continues_the_timeline_and_keeps_the_stamps() {
     }
     let summary = r.finish().expect("finish");
     assert_eq!(summary.frames, 5);
-    let file = std::fs::read_dir(&bag)
-        .expect("dir")
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .expect("an .mcap file");
+    let file = mcap_file(&bag);
     let (messages, error) = read_messages(&file).expect("opens");
     assert!(error.is_none());
     let clocks: Vec<_> = messages.iter().filter(|m| m.topic == "/clock").collect();

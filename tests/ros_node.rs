@@ -5,7 +5,7 @@
 //! hash of its inputs in target/ros-venv) and runs tests/ros/node_test.sh.
 
 mod common;
-use common::repo_path;
+use common::{repo_path, ros_venv};
 use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
 use fluidrig::time::Stepper;
@@ -13,13 +13,7 @@ use std::process::Command;
 
 #[test]
 fn node_serves_a_real_rclpy_client() {
-    let venv = repo_path("target/ros-venv");
-    let setup = Command::new("bash")
-        .arg(repo_path("tests/ros/setup_venv.sh"))
-        .arg(&venv)
-        .status()
-        .expect("bash runs tests/ros/setup_venv.sh");
-    assert!(setup.success(), "tests/ros/setup_venv.sh failed: the rclpy client cannot be installed");
+    let venv = ros_venv();
 
     // What the client must find: the scene's fluid particle count and its constant step.
     let scene = Scene::load(&repo_path("config/scenes/ros_test_tank.yaml")).expect("test scene loads");

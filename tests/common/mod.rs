@@ -69,3 +69,16 @@ pub fn interpolate(t: &[f64], v: &[f64], tq: f64) -> f64 {
     assert!(inside, "{tq} inside the sampled range [{}, {}]", t[0], t[t.len() - 1]);
     fluidrig::util::interpolate(t, v, tq).expect("inside the samples")
 }
+
+/// The Python environment of the ROS tests (rclpy, rosbags, mcap; built by
+/// tests/ros/setup_venv.sh on first use, cached by a hash of its inputs).
+pub fn ros_venv() -> PathBuf {
+    let venv = repo_path("target/ros-venv");
+    let ok = std::process::Command::new("bash")
+        .arg(repo_path("tests/ros/setup_venv.sh"))
+        .arg(&venv)
+        .status()
+        .expect("bash runs tests/ros/setup_venv.sh");
+    assert!(ok.success(), "tests/ros/setup_venv.sh failed: the Python side of the ROS tests cannot be installed");
+    venv
+}

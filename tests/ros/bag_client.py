@@ -20,23 +20,9 @@ Prints `ok: ...` per check and `bag_client: all checks passed`.
 import argparse
 import json
 import os
-import sys
 import time
 
-TOPICS = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/fluid/particles": "sensor_msgs/msg/PointCloud2",
-    "/rigid/poses": "geometry_msgs/msg/PoseArray",
-    "/tf": "tf2_msgs/msg/TFMessage",
-    "/tf_static": "tf2_msgs/msg/TFMessage",
-}
-failures = []
-
-
-def check(cond, what):
-    print(("ok: " if cond else "FAIL: ") + what, flush=True)
-    if not cond:
-        failures.append(what)
+from bag_checks import TOPICS, check, verdict
 
 
 def message_class(ros_type):
@@ -139,10 +125,7 @@ def compare(a):
         cloud = store.deserialize_cdr(bytes.fromhex(per_got["/fluid/particles"][-1]), TOPICS["/fluid/particles"])
         check(cloud.width > 0 and len(cloud.data) == cloud.width * cloud.point_step,
               f"replay: the last cloud decodes ({cloud.width} points)")
-    if failures:
-        print(f"bag_client: {len(failures)} checks failed", flush=True)
-        sys.exit(1)
-    print("bag_client: all checks passed", flush=True)
+    verdict("bag_client")
 
 
 def main():

@@ -15,7 +15,6 @@ Prints `ok: ...` per check and `check_bag: all checks passed` at the end.
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,20 +25,7 @@ from mcap_ros2._dynamic import generate_dynamic
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-TOPICS = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/fluid/particles": "sensor_msgs/msg/PointCloud2",
-    "/rigid/poses": "geometry_msgs/msg/PoseArray",
-    "/tf": "tf2_msgs/msg/TFMessage",
-    "/tf_static": "tf2_msgs/msg/TFMessage",
-}
-failures = []
-
-
-def check(cond, what):
-    print(("ok: " if cond else "FAIL: ") + what, flush=True)
-    if not cond:
-        failures.append(what)
+from bag_checks import TOPICS, check, verdict
 
 
 def ns(stamp):
@@ -166,10 +152,7 @@ def main():
     out = Path(a.out)
     rb_xyz.astype("<f4").tofile(out)
     out.with_suffix(out.suffix + ".json").write_text(json.dumps({"stamp_ns": int(t_last), "points": int(len(rb_xyz))}))
-    if failures:
-        print(f"check_bag: {len(failures)} checks failed", flush=True)
-        sys.exit(1)
-    print("check_bag: all checks passed", flush=True)
+    verdict("check_bag")
 
 
 if __name__ == "__main__":
