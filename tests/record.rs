@@ -235,9 +235,9 @@ fn node_recording_and_replay_reach_rclpy() {
     );
     assert!(!log.contains("FAIL"), "{log}");
     let checks = log.lines().filter(|l| l.starts_with("ok: ")).count();
-    // check_bag (29) + live (6) + replay and replay --start (7 each) + the rosbags bag (2);
-    // fewer: it stopped early.
-    assert!(checks >= 51, "only {checks} checks ran:\n{log}");
+    // check_bag (29) + live (6) + replay and replay --start (7 each) + loop (6) + the
+    // rosbags bag (2); fewer: it stopped early.
+    assert!(checks >= 57, "only {checks} checks ran:\n{log}");
     println!("{log}");
     let _ = std::fs::remove_dir_all(&dir);
 }

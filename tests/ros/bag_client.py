@@ -5,12 +5,14 @@ compare what arrived with a recording.
         Subscribes (raw CDR) to /clock, fluid/particles, rigid/poses, /tf, /tf_static;
         prints `listening` once subscribed and stops when nothing came for S seconds
         after the first message. Writes every message (topic, hex bytes) to OUT.json.
-    bag_client.py compare BAG OUT.json --live|--replay|--foreign [--min-frames N] [--start S]
+    bag_client.py compare BAG OUT.json --live|--replay|--loop|--foreign [--min-frames N] [--start S]
         --live: every message the node published is in the bag, byte for byte (the
         recording holds the bytes the node sends), at least N frames of it arrived.
         --replay: the replay delivered the bag, every message in order, byte for byte,
         with a strictly increasing /clock; with --start S, from S seconds on, after the
         newest /tf_static from before S.
+        --loop: `replay --loop` stopped by SIGINT: the bag over and over, /clock going
+        back at each new round.
         --foreign: a bag another tool wrote, without /clock: its topics as recorded and
         one synthesized /clock tick per log time.
 
@@ -95,7 +97,16 @@ def compare(a):
     per_got = {t: [h for x, h in got if x == t] for t in TOPICS}
     clocks = [store.deserialize_cdr(bytes.fromhex(h), TOPICS["/clock"]).clock for h in per_got["/clock"]]
     clock_ns = [c.sec * 1_000_000_000 + c.nanosec for c in clocks]
-    if a.foreign:
+    if a.looping:
+        # `replay --loop`, stopped by SIGINT: the bag over and over, cut anywhere.
+        for t in TOPICS:
+            reps = len(per_got[t]) // max(len(per_bag[t]), 1) + 1
+            check(per_got[t] == (per_bag[t] * reps)[:len(per_got[t])],
+                  f"loop {t}: {len(per_got[t])} messages, the {len(per_bag[t])} recorded ones over and over")
+        jumps = sum(1 for x, b in zip(clock_ns, clock_ns[1:]) if b < x)
+        check(len(per_got["/clock"]) > len(per_bag["/clock"]) and jumps >= 1,
+              f"loop: /clock went round {jumps} times ({len(clock_ns)} ticks, {len(per_bag['/clock'])} recorded)")
+    elif a.foreign:
         # A bag without /clock: every topic as recorded, and a /clock tick per log time.
         topics = sorted({x for x, _, _ in bag})
         for t in topics:
@@ -143,6 +154,7 @@ def main():
     mode.add_argument("--live", action="store_true")
     mode.add_argument("--replay", action="store_true")
     mode.add_argument("--foreign", action="store_true")
+    mode.add_argument("--loop", dest="looping", action="store_true")
     cp.add_argument("--min-frames", type=int, default=10)
     cp.add_argument("--start", type=float, default=0.0, help="the replay's --start")
     a = ap.parse_args()

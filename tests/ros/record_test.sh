@@ -56,6 +56,21 @@ rc=0; "$BIN" replay "$SIM_BAG" --rate 4 --start 0.25 --delay 3 || rc=$?
 [ "$rc" = 0 ] || { echo "record_test.sh: replay --start exited $rc"; exit 1; }
 wait "$L"; cat "$W/listen_start.log"
 "$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay_start.json" --replay --start 0.25
+echo "== replay --loop, stopped by SIGINT"
+"$PY" tests/ros/bag_client.py listen "$W/replay_loop.json" --idle 3 > "$W/listen_loop.log" 2>&1 &
+L=$!
+wait_for "$W/listen_loop.log" listening 60
+"$BIN" replay "$SIM_BAG" --rate 2 --loop --delay 3 > "$W/replay_loop.log" 2>&1 &
+R=$!
+# 3 s of discovery, then about twelve rounds of the 0.5 s bag at rate 2 (0.25 s each).
+sleep 6
+kill -INT "$R"
+rc=0; wait "$R" || rc=$?
+cat "$W/replay_loop.log"
+[ "$rc" = 0 ] || { echo "record_test.sh: replay --loop exited $rc after SIGINT"; exit 1; }
+wait "$L"; cat "$W/listen_loop.log"
+"$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay_loop.json" --loop
+
 echo "== replay of a bag rosbags wrote (std_msgs/String, no /clock)"
 "$PY" - "$W/foreign_bag" <<'PYEOF'
 import sys
