@@ -54,7 +54,7 @@ pub fn reindex(dir: &Path, compression: ChunkCompression) -> anyhow::Result<Rein
             .metadata
             .get("offered_qos_profiles")
             .and_then(|q| qos_of(&serde_yaml::Value::String(q.clone())))
-            .unwrap_or(Qos { reliable: true, transient_local: false, depth: 10 });
+            .unwrap_or(Qos::DEFAULT);
         let mut t = TopicInfo::new(&m.channel.topic, &schema.name, qos);
         t.schema = Some((schema.encoding.clone(), schema.data.to_vec()));
         index.insert(m.channel.id, topics.len());

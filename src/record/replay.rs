@@ -135,6 +135,15 @@ pub struct ReplayOptions {
     pub delay_s: f64,
 }
 
+/// A channel of the recording.
+struct ChannelInfo {
+    topic: String,
+    ros_type: String,
+    encoding: String,
+    /// The offered QoS in the channel's metadata.
+    qos: Option<Qos>,
+}
+
 /// One topic's publisher.
 struct Outlet {
     publisher: Publisher<RawCdr>,
@@ -177,7 +186,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
         .map_err(|e| anyhow!("cannot create the node: {e:?}"))?;
 
     // The first pass over the file finds its time range and channels.
-    let mut channels: BTreeMap<(usize, u16), (String, String, String)> = BTreeMap::new();
+    let mut channels: BTreeMap<(usize, u16), ChannelInfo> = BTreeMap::new();
     let (mut first, mut last, mut total) = (u64::MAX, 0u64, 0u64);
     let mut truncated = None;
     for (k, (f, map)) in maps.iter().enumerate() {
@@ -188,11 +197,17 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
                     last = last.max(m.log_time);
                     total += 1;
                     let ty = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
-                    channels.entry((k, m.channel.id)).or_insert((
-                        m.channel.topic.clone(),
-                        ty,
-                        m.channel.message_encoding.clone(),
-                    ));
+                    let qos = m
+                        .channel
+                        .metadata
+                        .get("offered_qos_profiles")
+                        .and_then(|q| qos_of(&serde_yaml::Value::String(q.clone())));
+                    channels.entry((k, m.channel.id)).or_insert(ChannelInfo {
+                        topic: m.channel.topic.clone(),
+                        ros_type: ty,
+                        encoding: m.channel.message_encoding.clone(),
+                        qos,
+                    });
                 }
                 Err(e) => {
                     truncated = Some(format!("{}: {e}", f.display()));
@@ -209,7 +224,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
     }
 
     let mut outlets: BTreeMap<String, Outlet> = BTreeMap::new();
-    for (topic, ty, encoding) in channels.values() {
+    for ChannelInfo { topic, ros_type: ty, encoding, qos: channel_qos } in channels.values() {
         if outlets.contains_key(topic) {
             continue;
         }
@@ -222,11 +237,9 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
             eprintln!("fluidrig: warning: skipping {topic}: type `{ty}` is not pkg/msg/Type");
             continue;
         };
-        let qos = meta.topics.iter().find(|t| &t.name == topic).and_then(|t| t.qos).unwrap_or(Qos {
-            reliable: true,
-            transient_local: false,
-            depth: 10,
-        });
+        // metadata.yaml's QoS, else the channel's (a lone .mcap), else rclpy's default.
+        let qos =
+            meta.topics.iter().find(|t| &t.name == topic).and_then(|t| t.qos).or(*channel_qos).unwrap_or(Qos::DEFAULT);
         let full = ros.resolve(topic, &node_name);
         let name_ = Name::parse(&full).map_err(|e| anyhow!("topic `{full}`: {e:?}"))?;
         let profile = qos.profile();

@@ -524,7 +524,7 @@ pub fn run(
     let tf_static_pub: Publisher<TfMessage> = publisher!(TfMessage, Topic::TfStatic);
     let clock_pub: Publisher<Clock> = publisher!(Clock, Topic::Clock);
 
-    let service_qos = Qos { reliable: true, transient_local: false, depth: 10 }.profile();
+    let service_qos = Qos::DEFAULT.profile();
     macro_rules! server {
         ($req:ty, $resp:ty, $name:expr, $pkg:expr, $ty:expr) => {
             node.create_server::<$req, $resp>(

@@ -30,6 +30,9 @@ pub struct Qos {
 }
 
 impl Qos {
+    /// rclpy's default for a publisher: reliable, volatile, keep last 10.
+    pub const DEFAULT: Qos = Qos { reliable: true, transient_local: false, depth: 10 };
+
     pub fn profile(&self) -> ros2_client::QosProfile {
         use ros2_client::qos::{Durability, History, Reliability, WhenFull};
         ros2_client::QosProfile {
