@@ -48,11 +48,11 @@ rc=0; "$BIN" replay "$SIM_BAG" --rate 2 --delay 3 || rc=$?
 wait "$L"; cat "$W/listen_replay.log"
 "$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay.json" --replay
 
-echo "== replay --start 0.25 (the latched /tf_static from before the start comes first)"
+echo "== replay --start 0.25 of the lone .mcap file (QoS from its channels; the latched /tf_static from before the start comes first)"
 "$PY" tests/ros/bag_client.py listen "$W/replay_start.json" --idle 4 > "$W/listen_start.log" 2>&1 &
 L=$!
 wait_for "$W/listen_start.log" listening 60
-rc=0; "$BIN" replay "$SIM_BAG" --rate 4 --start 0.25 --delay 3 || rc=$?
+rc=0; "$BIN" replay "$(ls "$SIM_BAG"/*.mcap)" --rate 4 --start 0.25 --delay 3 || rc=$?
 [ "$rc" = 0 ] || { echo "record_test.sh: replay --start exited $rc"; exit 1; }
 wait "$L"; cat "$W/listen_start.log"
 "$PY" tests/ros/bag_client.py compare "$SIM_BAG" "$W/replay_start.json" --replay --start 0.25
