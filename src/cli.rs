@@ -287,20 +287,17 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate { scene, duration, report, threads, record, record_rate, point_fields, compression } => {
             let record = match record {
                 Some(dir) => {
-                    if !(record_rate.is_finite() && record_rate > 0.0) {
-                        return Err(input_error(format!(
-                            "--record-rate: must be a positive rate in Hz, got {record_rate}"
-                        )));
-                    }
-                    let extras = point_fields
-                        .iter()
-                        .filter(|f| !f.is_empty())
-                        .map(|f| {
-                            crate::ros::cloud::Extra::parse(f).map_err(|e| input_error(format!("--point-fields: {e}")))
-                        })
-                        .collect::<anyhow::Result<Vec<_>>>()?;
+                    // The node's parameters, checked as the node checks them.
+                    use crate::ros::args::ParamValue;
+                    let mut config = crate::ros::node::Config::defaults(scene.clone());
+                    config
+                        .set("publish_rate", &ParamValue::Double(record_rate))
+                        .map_err(|e| input_error(format!("--record-rate: {e}")))?;
+                    config
+                        .set("point_fields", &ParamValue::StringArray(point_fields))
+                        .map_err(|e| input_error(format!("--point-fields: {e}")))?;
                     check_new_dir(&dir)?;
-                    Some(SimRecord { dir, rate: record_rate, extras, compression })
+                    Some(SimRecord { dir, config, compression })
                 }
                 None => None,
             };
@@ -389,11 +386,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// `simulate --record`: where and what.
+/// `simulate --record`: where, and the node parameters that shape the frames (publish
+/// rate, point fields; the rest at the node's defaults).
 struct SimRecord {
     dir: PathBuf,
-    rate: f64,
-    extras: Vec<crate::ros::cloud::Extra>,
+    config: crate::ros::node::Config,
     compression: ChunkCompression,
 }
 
@@ -452,21 +449,19 @@ fn simulate(
     let (sim, wall) = pool.install(|| -> anyhow::Result<(Simulation, f64)> {
         let t0 = Instant::now();
         let mut sim = Simulation::new(&scene).with_context(|| format!("{}: setting up", path.display()))?;
-        // The node's cloud layout and world frame at their defaults, at the asked rate.
-        let mut config = crate::ros::node::Config::defaults(path.clone());
+        let config =
+            record.as_ref().map_or_else(|| crate::ros::node::Config::defaults(path.clone()), |r| r.config.clone());
+        let layout = config.layout();
         let mut recorder = match &record {
             Some(r) => {
-                config.publish_rate = r.rate;
-                config.point_fields = r.extras.clone();
                 let mut opts = RecordOptions::new(&r.dir, r.compression);
                 opts.custom_data.insert("scene".into(), path.display().to_string());
                 let rec = Recorder::start(opts).map_err(|e| anyhow!("{e}"))?;
-                rec.record(&Frame::capture(&sim, Some(&config.layout()), &config.world_frame, true));
+                rec.record(&Frame::capture(&sim, Some(&layout), &config.world_frame, true));
                 Some(rec)
             }
             None => None,
         };
-        let layout = config.layout();
         let mut next_frame = next_frame_time(sim.t, config.publish_rate);
         let bar = progress_bar(duration);
         let mut last_shown = 0u64;
