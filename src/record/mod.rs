@@ -168,12 +168,6 @@ impl Drop for Recorder {
     }
 }
 
-/// Nanoseconds of a frame's stamp (the rounding of the published stamps).
-fn stamp_ns(t: f64) -> u64 {
-    let s = crate::ros::cloud::Time::from_secs(t);
-    s.sec as u64 * 1_000_000_000 + s.nanosec as u64
-}
-
 /// The writer thread: frames to messages to the bag, chunks closed by size and time.
 fn write_frames(mut w: BagWriter, rx: Receiver<Frame>) -> Result<(u64, BagStats), BagError> {
     let index = |t: Topic| Topic::ALL.iter().position(|&a| a == t).unwrap_or(0);
@@ -181,7 +175,8 @@ fn write_frames(mut w: BagWriter, rx: Receiver<Frame>) -> Result<(u64, BagStats)
     let result = loop {
         match rx.recv_timeout(Duration::from_secs_f64(bag::CHUNK_SECONDS / 4.0)) {
             Ok(frame) => {
-                let stamp = stamp_ns(frame.t);
+                // The published stamp's nanoseconds (its rounding).
+                let stamp = crate::ros::cloud::Time::from_secs(frame.t).nanos();
                 if stamp + offset < last {
                     // Time was reset: continue the timeline where it was.
                     offset = last - stamp;

@@ -6,7 +6,7 @@
 //! decompressed). A complete file is left alone.
 
 use super::bag::{BagWriter, ChunkCompression, TopicInfo};
-use super::replay::{messages, qos_of, BagMetadata};
+use super::replay::{channel_qos, messages, BagMetadata};
 use crate::ros::topics::Qos;
 use anyhow::{anyhow, Context};
 use std::collections::BTreeMap;
@@ -49,12 +49,7 @@ pub fn reindex(dir: &Path, compression: ChunkCompression) -> anyhow::Result<Rein
         }
         let schema =
             m.channel.schema.as_ref().ok_or_else(|| anyhow!("{}: a channel without a schema", m.channel.topic))?;
-        let qos = m
-            .channel
-            .metadata
-            .get("offered_qos_profiles")
-            .and_then(|q| qos_of(&serde_yaml::Value::String(q.clone())))
-            .unwrap_or(Qos::DEFAULT);
+        let qos = channel_qos(&m.channel).unwrap_or(Qos::DEFAULT);
         let mut t = TopicInfo::new(&m.channel.topic, &schema.name, qos);
         t.schema = Some((schema.encoding.clone(), schema.data.to_vec()));
         index.insert(m.channel.id, topics.len());

@@ -72,6 +72,11 @@ pub fn qos_of(v: &serde_yaml::Value) -> Option<Qos> {
     })
 }
 
+/// The offered QoS an MCAP channel's metadata records (rosbag2 puts it there too).
+pub fn channel_qos(channel: &mcap::Channel) -> Option<Qos> {
+    channel.metadata.get("offered_qos_profiles").and_then(|q| qos_of(&serde_yaml::Value::String(q.clone())))
+}
+
 impl BagMetadata {
     /// Reads `DIR/metadata.yaml`; a lone `.mcap` file stands for itself.
     pub fn read(path: &Path) -> anyhow::Result<BagMetadata> {
@@ -197,11 +202,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
                     last = last.max(m.log_time);
                     total += 1;
                     let ty = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
-                    let qos = m
-                        .channel
-                        .metadata
-                        .get("offered_qos_profiles")
-                        .and_then(|q| qos_of(&serde_yaml::Value::String(q.clone())));
+                    let qos = channel_qos(&m.channel);
                     channels.entry((k, m.channel.id)).or_insert(ChannelInfo {
                         topic: m.channel.topic.clone(),
                         ros_type: ty,
@@ -325,11 +326,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
                 }
                 if let Some(c) = &clock {
                     if last_clock != Some(m.log_time) {
-                        let t = crate::ros::cloud::Time {
-                            sec: (m.log_time / 1_000_000_000) as i32,
-                            nanosec: (m.log_time % 1_000_000_000) as u32,
-                        };
-                        let _ = c.publish(Clock { clock: t });
+                        let _ = c.publish(Clock { clock: crate::ros::cloud::Time::from_nanos(m.log_time) });
                         last_clock = Some(m.log_time);
                     }
                 }

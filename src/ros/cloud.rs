@@ -25,8 +25,15 @@ pub struct Time {
 impl Time {
     /// Simulated seconds as a ROS time (rounded to the nanosecond; negative clamps to 0).
     pub fn from_secs(t: f64) -> Time {
-        let ns = (t.max(0.0) * 1e9).round() as u64;
+        Time::from_nanos((t.max(0.0) * 1e9).round() as u64)
+    }
+    /// Nanoseconds as a ROS time.
+    pub fn from_nanos(ns: u64) -> Time {
         Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
+    }
+    /// Back to nanoseconds (a negative time reads 0).
+    pub fn nanos(&self) -> u64 {
+        (self.sec.max(0) as u64) * 1_000_000_000 + self.nanosec as u64
     }
     /// Back to seconds.
     pub fn secs(&self) -> f64 {
