@@ -104,7 +104,7 @@ pub fn record(target: usize, steps: usize, reps: usize, threads: usize, out_dir:
                 let close = t2.elapsed().as_secs_f64();
                 let _ = std::fs::remove_dir_all(&bag);
                 let (frames, disk, raw, waited) = summary.map_or((0.0, 0.0, 0.0, 0.0), |s| {
-                    (s.frames as f64, s.file_bytes as f64, s.stats.payload_bytes as f64, s.physics_waited_s)
+                    (s.frames as f64, s.stats.file_bytes as f64, s.stats.payload_bytes as f64, s.physics_waited_s)
                 });
                 blocks[k].push([wall * 1e3 / steps as f64, capture, frames, wall, disk, raw, waited, close]);
             }

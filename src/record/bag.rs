@@ -12,7 +12,7 @@ use crate::ros::topics::Qos;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -68,6 +68,8 @@ pub struct BagStats {
     pub chunks: u64,
     pub start_ns: Option<u64>,
     pub end_ns: u64,
+    /// The MCAP file's size once finished.
+    pub file_bytes: u64,
 }
 
 pub struct BagWriter {
@@ -85,8 +87,6 @@ pub struct BagWriter {
     open_messages: u64,
     open_bytes: usize,
     chunk_started: Instant,
-    /// Statistics as of the last closed chunk (what metadata.yaml says).
-    closed: BagStats,
 }
 
 /// The infinite duration as rosbag2 writes it (`RMW_DURATION_INFINITE`).
@@ -269,13 +269,12 @@ impl BagWriter {
             channels,
             sequence: vec![0; n],
             custom_data,
-            closed: stats.clone(),
             stats,
             open_messages: 0,
             open_bytes: 0,
             chunk_started: Instant::now(),
         };
-        w.write_metadata_file(&w.closed)?;
+        w.write_metadata_file()?;
         Ok(w)
     }
 
@@ -334,14 +333,13 @@ impl BagWriter {
         self.stats.chunks += 1;
         self.open_messages = 0;
         self.open_bytes = 0;
-        self.closed = self.stats.clone();
-        self.write_metadata_file(&self.closed)
+        self.write_metadata_file()
     }
 
     /// Ends the file (summary, index, footer) and writes the final `metadata.yaml`.
     pub fn finish(mut self) -> Result<BagStats, BagError> {
         self.close_chunk()?;
-        let yaml = serde_yaml::to_string(&self.information(&self.stats))
+        let yaml = serde_yaml::to_string(&self.information())
             .map_err(|e| BagError::Input(format!("rosbag2 metadata: {e}")))?;
         let record = mcap::records::Metadata {
             name: "rosbag2".into(),
@@ -350,13 +348,17 @@ impl BagWriter {
         let mcap_err = |source| BagError::Mcap { path: self.file.clone(), source };
         self.mcap.write_metadata(&record).map_err(mcap_err)?;
         self.mcap.finish().map_err(mcap_err)?;
-        self.write_metadata_file(&self.stats)?;
-        Ok(self.stats.clone())
+        self.write_metadata_file()?;
+        // The last bytes leave the buffer here, with their error (a full disk) if any.
+        self.mcap.into_inner().flush().map_err(io(&self.file))?;
+        self.stats.file_bytes = std::fs::metadata(&self.file).map_err(io(&self.file))?.len();
+        Ok(self.stats)
     }
 
     /// The bag's description; `metadata.yaml` holds it under `rosbag2_bagfile_information`,
     /// the MCAP file's `rosbag2` record as it is.
-    fn information(&self, s: &BagStats) -> BagInformation {
+    fn information(&self) -> BagInformation {
+        let s = &self.stats;
         let start = s.start_ns.unwrap_or(0);
         let duration = s.end_ns.saturating_sub(start);
         let file_name = self.file_name.clone();
@@ -397,8 +399,8 @@ impl BagWriter {
     }
 
     /// `metadata.yaml`, replaced atomically (a reader never sees half a file).
-    fn write_metadata_file(&self, s: &BagStats) -> Result<(), BagError> {
-        let text = serde_yaml::to_string(&MetadataFile { rosbag2_bagfile_information: self.information(s) })
+    fn write_metadata_file(&self) -> Result<(), BagError> {
+        let text = serde_yaml::to_string(&MetadataFile { rosbag2_bagfile_information: self.information() })
             .map_err(|e| BagError::Input(format!("metadata.yaml: {e}")))?;
         let tmp = self.dir.join(".metadata.yaml.tmp");
         let path = self.dir.join("metadata.yaml");

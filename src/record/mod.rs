@@ -59,15 +59,13 @@ pub struct Summary {
     pub dir: PathBuf,
     pub frames: u64,
     pub stats: BagStats,
-    /// The MCAP file's size.
-    pub file_bytes: u64,
     /// Wall time the physics spent waiting for the writer (queue full).
     pub physics_waited_s: f64,
 }
 
 impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let per_frame = if self.frames > 0 { self.file_bytes as f64 / self.frames as f64 } else { 0.0 };
+        let per_frame = if self.frames > 0 { self.stats.file_bytes as f64 / self.frames as f64 } else { 0.0 };
         write!(
             f,
             "recorded {} frames ({} messages, {:.1} s of simulated time) to {}: {:.2} MB on disk \
@@ -76,7 +74,7 @@ impl std::fmt::Display for Summary {
             self.stats.messages,
             (self.stats.end_ns.saturating_sub(self.stats.start_ns.unwrap_or(0))) as f64 * 1e-9,
             self.dir.display(),
-            self.file_bytes as f64 / 1e6,
+            self.stats.file_bytes as f64 / 1e6,
             per_frame,
             self.stats.payload_bytes as f64 / 1e6,
             self.stats.chunks,
@@ -137,22 +135,7 @@ impl Recorder {
             Some(Ok(r)) => r?,
             _ => return Err(BagError::Input("the recorder thread panicked".into())),
         };
-        let file_bytes = std::fs::read_dir(&self.dir)
-            .map(|d| {
-                d.filter_map(Result::ok)
-                    .filter(|e| e.path().extension().is_some_and(|x| x == "mcap"))
-                    .filter_map(|e| e.metadata().ok())
-                    .map(|m| m.len())
-                    .sum()
-            })
-            .unwrap_or(0);
-        Ok(Summary {
-            dir: self.dir.clone(),
-            frames,
-            stats,
-            file_bytes,
-            physics_waited_s: self.waited.get().as_secs_f64(),
-        })
+        Ok(Summary { dir: self.dir.clone(), frames, stats, physics_waited_s: self.waited.get().as_secs_f64() })
     }
 }
 
