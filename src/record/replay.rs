@@ -11,9 +11,10 @@
 
 use crate::ros::args::RosArgs;
 use crate::ros::msgs::Clock;
-use crate::ros::topics::Qos;
+use crate::ros::node::create_publisher;
+use crate::ros::topics::{Qos, Topic};
 use anyhow::{anyhow, Context as _};
-use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, Publisher};
+use ros2_client::{NodeName, NodeOptions, Publisher};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -241,24 +242,15 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
         // metadata.yaml's QoS, else the channel's (a lone .mcap), else rclpy's default.
         let qos =
             meta.topics.iter().find(|t| &t.name == topic).and_then(|t| t.qos).or(*channel_qos).unwrap_or(Qos::DEFAULT);
-        let full = ros.resolve(topic, &node_name);
-        let name_ = Name::parse(&full).map_err(|e| anyhow!("topic `{full}`: {e:?}"))?;
-        let profile = qos.profile();
-        let t = node
-            .create_topic(&name_, MessageTypeName::new(pkg, name), &profile)
-            .map_err(|e| anyhow!("topic {full}: {e:?}"))?;
-        let publisher = node.create_publisher(&t, Some(profile)).map_err(|e| anyhow!("publisher {full}: {e:?}"))?;
+        let publisher = create_publisher(&mut node, &ros.resolve(topic, &node_name), (pkg, name), qos)?;
         outlets.insert(topic.clone(), Outlet { publisher, transient_local: qos.transient_local });
     }
     let clock = if outlets.contains_key("/clock") {
         None
     } else {
-        let profile = crate::ros::topics::Topic::Clock.qos(false).profile();
-        let name_ = Name::parse(&ros.resolve("/clock", &node_name)).map_err(|e| anyhow!("/clock: {e:?}"))?;
-        let t = node
-            .create_topic(&name_, MessageTypeName::new("rosgraph_msgs", "Clock"), &profile)
-            .map_err(|e| anyhow!("topic /clock: {e:?}"))?;
-        Some(node.create_publisher::<Clock>(&t, Some(profile)).map_err(|e| anyhow!("publisher /clock: {e:?}"))?)
+        let clock = Topic::Clock;
+        let name = ros.resolve(clock.name(), &node_name);
+        Some(create_publisher::<Clock>(&mut node, &name, clock.type_parts(), clock.qos(false))?)
     };
     let spinner = node.spinner().map_err(|e| anyhow!("cannot start the node's spinner: {e:?}"))?;
     std::thread::Builder::new()

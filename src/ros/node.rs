@@ -426,6 +426,19 @@ pub fn ros_context() -> anyhow::Result<(Context, u16)> {
     Ok((ctx, domain))
 }
 
+/// A publisher of `pkg/msg/Type` on the fully resolved topic `name`, offering `qos`.
+pub fn create_publisher<M: serde::Serialize>(
+    node: &mut ros2_client::Node,
+    name: &str,
+    (pkg, ty): (&str, &str),
+    qos: Qos,
+) -> anyhow::Result<Publisher<M>> {
+    let n = Name::parse(name).map_err(|e| anyhow!("topic name `{name}`: {e:?}"))?;
+    let q = qos.profile();
+    let t = node.create_topic(&n, MessageTypeName::new(pkg, ty), &q).map_err(|e| anyhow!("topic {name}: {e:?}"))?;
+    node.create_publisher::<M>(&t, Some(q)).map_err(|e| anyhow!("publisher {name}: {e:?}"))
+}
+
 /// Runs the node until SIGINT, SIGTERM or SetSimulationState(QUITTING).
 pub fn run(
     scene_arg: Option<PathBuf>,
@@ -510,12 +523,8 @@ pub fn run(
     macro_rules! publisher {
         ($t:ty, $topic:expr) => {{
             let topic: Topic = $topic;
-            let q = topic.qos(config.best_effort).profile();
-            let (pkg, ty) = topic.type_parts();
-            let t = node
-                .create_topic(&name_of(topic.name())?, MessageTypeName::new(pkg, ty), &q)
-                .map_err(|e| anyhow!("topic {}: {e:?}", topic.name()))?;
-            node.create_publisher::<$t>(&t, Some(q)).map_err(|e| anyhow!("publisher {}: {e:?}", topic.name()))?
+            let name = ros.resolve(topic.name(), &node_name);
+            create_publisher::<$t>(&mut node, &name, topic.type_parts(), topic.qos(config.best_effort))?
         }};
     }
     let cloud_pub: Publisher<PointCloud2> = publisher!(PointCloud2, Topic::Cloud);
