@@ -611,9 +611,11 @@ pub fn run(
 
     let frames_task = async {
         while let Ok(f) = frames_rx.recv().await {
-            want_cloud.store(cloud_pub.get_subscription_count(&node) > 0, Ordering::Relaxed);
+            let subscribed = cloud_pub.get_subscription_count(&node) > 0;
+            want_cloud.store(subscribed, Ordering::Relaxed);
             let m = FrameMessages::of(f);
-            for c in m.clouds {
+            // Clouds packed for the recorder alone are not serialised for nobody.
+            for c in m.clouds.into_iter().filter(|_| subscribed) {
                 match cloud_pub.publish(c) {
                     Ok(()) => {
                         clouds_sent.fetch_add(1, Ordering::Relaxed);

@@ -196,9 +196,9 @@ impl Physics {
 
     /// Builds a frame of the current state and offers it to the ROS side.
     pub fn publish(&mut self) {
-        let layout = self.config.layout();
         let clouds = self.want_cloud.load(Ordering::Relaxed) || self.recorder.is_some();
-        let frame = Frame::capture(&self.sim, clouds.then_some(&layout), &self.config.world_frame, self.bodies_changed);
+        let layout = clouds.then(|| self.config.layout());
+        let frame = Frame::capture(&self.sim, layout.as_ref(), &self.config.world_frame, self.bodies_changed);
         // Every frame is recorded, whether or not the ROS side keeps up.
         if self.recorder.as_ref().is_some_and(|r| !r.record(&frame)) {
             if let Some(Err(e)) = self.recorder.take().map(|r| r.finish()) {
