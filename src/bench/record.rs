@@ -54,6 +54,21 @@ pub struct RecordBench {
     pub slowdown_percent_at_30_hz: f64,
 }
 
+/// One block of steps of one case.
+#[derive(Debug, Clone, Default)]
+struct Block {
+    ms_per_step: f64,
+    /// Packing and queueing the frames, on the physics thread.
+    capture_s: f64,
+    wall_s: f64,
+    /// Closing the block's bag.
+    close_s: f64,
+    frames: f64,
+    disk_bytes: f64,
+    raw_bytes: f64,
+    waited_s: f64,
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     if v.is_empty() {
@@ -78,8 +93,7 @@ pub fn record(target: usize, steps: usize, reps: usize, threads: usize, out_dir:
         let config = Config::defaults(out_dir.to_path_buf());
         let layout = config.layout();
         let (t_start, steps_start) = (sim.t, sim.steps);
-        // Per case and block: ms/step, capture s, frames, wall s, disk and raw bytes, waited s, close s.
-        let mut blocks: Vec<Vec<[f64; 8]>> = vec![Vec::new(); cases.len()];
+        let mut blocks: Vec<Vec<Block>> = vec![Vec::new(); cases.len()];
         for rep in 0..reps {
             for (k, c) in cases.iter().enumerate() {
                 let bag = out_dir.join(format!("record_bench_bag_{rep}_{k}"));
@@ -103,21 +117,31 @@ pub fn record(target: usize, steps: usize, reps: usize, threads: usize, out_dir:
                 let summary = recorder.map(|r| r.finish()).transpose().map_err(|e| anyhow!("{e}"))?;
                 let close = t2.elapsed().as_secs_f64();
                 let _ = std::fs::remove_dir_all(&bag);
-                let (frames, disk, raw, waited) = summary.map_or((0.0, 0.0, 0.0, 0.0), |s| {
-                    (s.frames as f64, s.stats.file_bytes as f64, s.stats.payload_bytes as f64, s.physics_waited_s)
-                });
-                blocks[k].push([wall * 1e3 / steps as f64, capture, frames, wall, disk, raw, waited, close]);
+                let mut block = Block {
+                    ms_per_step: wall * 1e3 / steps as f64,
+                    capture_s: capture,
+                    wall_s: wall,
+                    close_s: close,
+                    ..Block::default()
+                };
+                if let Some(s) = summary {
+                    block.frames = s.frames as f64;
+                    block.disk_bytes = s.stats.file_bytes as f64;
+                    block.raw_bytes = s.stats.payload_bytes as f64;
+                    block.waited_s = s.physics_waited_s;
+                }
+                blocks[k].push(block);
             }
         }
         let mean_dt = (sim.t - t_start) / (sim.steps - steps_start).max(1) as f64;
-        let col = |k: usize, i: usize| -> Vec<f64> { blocks[k].iter().map(|b| b[i]).collect() };
-        let base = median(&mut col(0, 0));
+        let col = |k: usize, f: fn(&Block) -> f64| -> Vec<f64> { blocks[k].iter().map(f).collect() };
+        let base = median(&mut col(0, |b| b.ms_per_step));
         let mut rows = Vec::new();
         for (k, c) in cases.iter().enumerate() {
-            let ms = median(&mut col(k, 0));
-            let frames: f64 = col(k, 2).iter().sum();
-            let wall: f64 = col(k, 3).iter().sum();
-            let per = |i: usize| if frames > 0.0 { col(k, i).iter().sum::<f64>() / frames } else { 0.0 };
+            let ms = median(&mut col(k, |b| b.ms_per_step));
+            let sum = |f: fn(&Block) -> f64| col(k, f).iter().sum::<f64>();
+            let frames = sum(|b| b.frames);
+            let per = |f: fn(&Block) -> f64| if frames > 0.0 { sum(f) / frames } else { 0.0 };
             rows.push(RecordRow {
                 compression: c.map(|c| format!("{c:?}").to_lowercase()),
                 blocks: reps,
@@ -125,13 +149,13 @@ pub fn record(target: usize, steps: usize, reps: usize, threads: usize, out_dir:
                 ms_per_step: ms,
                 slowdown_percent: 100.0 * (ms / base - 1.0),
                 ms_per_frame: if c.is_some() { ms - base } else { 0.0 },
-                capture_ms_per_frame: per(1) * 1e3,
+                capture_ms_per_frame: per(|b| b.capture_s) * 1e3,
                 frames: frames as u64,
-                frames_per_wall_s: frames / wall,
-                bytes_per_frame_on_disk: per(4),
-                bytes_per_frame_raw: per(5),
-                physics_waited_s: col(k, 6).iter().sum(),
-                close_s: median(&mut col(k, 7)),
+                frames_per_wall_s: frames / sum(|b| b.wall_s),
+                bytes_per_frame_on_disk: per(|b| b.disk_bytes),
+                bytes_per_frame_raw: per(|b| b.raw_bytes),
+                physics_waited_s: sum(|b| b.waited_s),
+                close_s: median(&mut col(k, |b| b.close_s)),
             });
         }
         let steps_per_frame = 1.0 / (30.0 * mean_dt);
