@@ -4,7 +4,7 @@
 //! namespace. The Python checks are tests/ros/check_bag.py and tests/ros/bag_client.py.
 
 mod common;
-use common::{fluidrig, repo_path, ros_venv, temp_dir};
+use common::{fluidrig, repo_path, ros_script_in_netns, ros_venv, temp_dir};
 use fluidrig::scene::Scene;
 use fluidrig::sim::Simulation;
 use std::path::Path;
@@ -217,22 +217,9 @@ fn node_recording_and_replay_reach_rclpy() {
     let sim_bag = dir.join("sim_bag");
     let out = fluidrig(&["simulate", SCENE, "--duration", "0.5", "--record", sim_bag.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = Command::new("bash")
-        .arg(repo_path("tests/ros/in_netns.sh"))
-        .arg("bash")
-        .arg(repo_path("tests/ros/record_test.sh"))
-        .arg(env!("CARGO_BIN_EXE_fluidrig"))
-        .arg(&venv)
-        .arg(dir.join("work"))
-        .arg(&sim_bag)
-        .arg(fluid_count().to_string())
-        .output()
-        .expect("bash runs tests/ros/in_netns.sh");
-    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(
-        out.status.success() && log.contains("record_test.sh: all runs passed"),
-        "the recording test failed:\n{log}"
-    );
+    let args = [venv.into_os_string(), dir.join("work").into(), sim_bag.into(), fluid_count().to_string().into()];
+    let (ok, log) = ros_script_in_netns("record_test.sh", &args);
+    assert!(ok && log.contains("record_test.sh: all runs passed"), "the recording test failed:\n{log}");
     assert!(!log.contains("FAIL"), "{log}");
     let checks = log.lines().filter(|l| l.starts_with("ok: ")).count();
     // check_bag (29) + live (6) + replay and replay --start (7 each) + loop (6) + the

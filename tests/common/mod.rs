@@ -82,3 +82,19 @@ pub fn ros_venv() -> PathBuf {
     assert!(ok.success(), "tests/ros/setup_venv.sh failed: the Python side of the ROS tests cannot be installed");
     venv
 }
+
+/// Runs `bash tests/ros/SCRIPT FLUIDRIG ARGS...` inside a private network namespace
+/// (tests/ros/in_netns.sh: only loopback, so no DDS packet leaves the machine); whether
+/// it passed, and its output.
+pub fn ros_script_in_netns(script: &str, args: &[std::ffi::OsString]) -> (bool, String) {
+    let out = std::process::Command::new("bash")
+        .arg(repo_path("tests/ros/in_netns.sh"))
+        .arg("bash")
+        .arg(repo_path(&format!("tests/ros/{script}")))
+        .arg(env!("CARGO_BIN_EXE_fluidrig"))
+        .args(args)
+        .output()
+        .expect("bash runs tests/ros/in_netns.sh");
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), log)
+}
