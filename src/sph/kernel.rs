@@ -26,17 +26,19 @@ impl CubicSpline {
         self.h
     }
 
-    /// W(r).
+    /// W(r). Both pieces are computed and one is selected, without a branch: in a
+    /// settled fluid the nearest neighbours sit near q = 1/2 (one spacing, h / 2), where
+    /// a branch would be mispredicted often.
     #[inline(always)]
     pub fn w(&self, r: Real) -> Real {
         let q = r * self.inv_h;
+        let t = (1.0 - q).max(0.0);
+        let inner = self.sigma * (6.0 * q * q * (q - 1.0) + 1.0);
+        let outer = 2.0 * self.sigma * t * t * t;
         if q <= 0.5 {
-            self.sigma * (6.0 * q * q * (q - 1.0) + 1.0)
-        } else if q <= 1.0 {
-            let t = 1.0 - q;
-            2.0 * self.sigma * t * t * t
+            inner
         } else {
-            0.0
+            outer
         }
     }
 
@@ -46,18 +48,15 @@ impl CubicSpline {
     }
 
     /// grad W at offset `d` of length `r` (passed in since callers have it).
+    /// Branch-free like [`Self::w`]; zero beyond the support and at r = 0.
     #[inline(always)]
     pub fn grad(&self, d: Vec3, r: Real) -> Vec3 {
         let q = r * self.inv_h;
-        if q > 1.0 || r <= 1e-9 * self.h {
-            return Vec3::zeros();
-        }
-        let dwdr = if q <= 0.5 {
-            self.sigma * self.inv_h * q * (18.0 * q - 12.0)
-        } else {
-            let t = 1.0 - q;
-            -6.0 * self.sigma * self.inv_h * t * t
-        };
-        d * (dwdr / r)
+        let t = (1.0 - q).max(0.0);
+        let inner = self.sigma * self.inv_h * q * (18.0 * q - 12.0);
+        let outer = -6.0 * self.sigma * self.inv_h * t * t;
+        let dwdr = if q <= 0.5 { inner } else { outer };
+        let f = if r > 1e-9 * self.h { dwdr / r } else { 0.0 };
+        d * f
     }
 }
