@@ -103,6 +103,8 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
     let h = prm.h;
     let eps = 0.01 * h * h;
     let c = prm.sound_speed;
+    // nu (rho_i + rho_j) of the fluid viscosity: nu = 2 alpha h c_s / (rho_i + rho_j).
+    let visc_c = 2.0 * prm.alpha * h * c;
     let nb = w.body_com.len();
     let coms = &w.body_com;
     let f = &mut w.fluid;
@@ -137,13 +139,12 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                         let d = xi - x[j];
                         let r2 = d.norm_squared();
                         let r = r2.sqrt();
-                        let rhoj = rho[j];
-                        let mut s = pi + prm.fluid_pressure(p_rho2[j]);
+                        // Viscosity only for approaching pairs (v_ij . x_ij < 0), as
+                        // max(-v_ij . x_ij, 0): branch-free, since the sign is random
+                        // in a resting fluid, and with one division.
                         let vd = (vi - v[j]).dot(&d);
-                        if vd < 0.0 {
-                            let nu = 2.0 * prm.alpha * h * c / (rhoi + rhoj);
-                            s += -nu * vd / (r2 + eps);
-                        }
+                        let visc = visc_c * (-vd).max(0.0) / ((rhoi + rho[j]) * (r2 + eps));
+                        let s = pi + prm.fluid_pressure(p_rho2[j]) + visc;
                         let g = k.grad(d, r);
                         if drho.is_some() {
                             div += (vi - v[j]).dot(&g);
@@ -158,11 +159,8 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                         let d = xi - bx[kk];
                         let r2 = d.norm_squared();
                         let r = r2.sqrt();
-                        let mut s = kappa_p;
                         let vd = (vi - bv[kk]).dot(&d);
-                        if vd < 0.0 {
-                            s += -nu_b * vd / (r2 + eps);
-                        }
+                        let s = kappa_p + nu_b * (-vd).max(0.0) / (r2 + eps);
                         let g = k.grad(d, r);
                         if drho.is_some() {
                             div += psi[kk] * (vi - bv[kk]).dot(&g);
