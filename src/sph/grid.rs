@@ -50,8 +50,11 @@ impl Grid {
     pub fn cell_coords(&self, p: &Vec3) -> [usize; 3] {
         let mut c = [0usize; 3];
         for a in 0..3 {
-            let f = ((p[a] - self.origin[a]) * self.inv_cell).floor();
-            // `as usize` saturates: negative and NaN give 0.
+            // `as usize` truncates toward zero and saturates (negative and NaN give 0),
+            // which for a non-negative value is its floor and for a negative one is 0,
+            // as the clamped floor would be: no call to `floorf` (not an instruction on
+            // baseline x86-64).
+            let f = (p[a] - self.origin[a]) * self.inv_cell;
             c[a] = (f as usize).min(self.dims[a] - 1);
         }
         c
@@ -69,35 +72,35 @@ impl Grid {
         self.linear(c[0], c[1], c[2]) as u32
     }
 
-    /// Counting sort by cell key (`keys[i]`, or [`DROP`]): writes into `order` the old
-    /// index of each particle in sorted order (stable, so deterministic), leaving dropped
-    /// particles out, and records the cell ranges of the sorted particles.
+    /// Sorts particles by cell key (`keys[i]`, or [`DROP`]): writes into `order` the old
+    /// index of each particle in sorted order (stable, so deterministic and the same
+    /// for any thread count), leaving dropped particles out, and records the cell
+    /// ranges of the sorted particles.
+    ///
+    /// In parallel: a merge sort of (key, index) pairs, which is near linear on keys
+    /// that are nearly sorted already (particles move little between two sorts), then
+    /// each block of cells finds its starts from the sorted keys. A counting sort
+    /// would pass serially over every cell of the grid three times, and the grid has
+    /// about ten cells per fluid particle (measured: the serial sort was the largest
+    /// part of a step that one thread ran while the other waited).
     pub fn sort(&mut self, keys: &[u32], order: &mut Vec<u32>) {
-        let nc = self.cell_start.len() - 1;
-        self.cell_start.iter_mut().for_each(|c| *c = 0);
-        for &k in keys {
-            if k != DROP {
-                self.cell_start[k as usize + 1] += 1;
+        let mut pairs: Vec<u64> = keys.par_iter().enumerate().map(|(i, &k)| ((k as u64) << 32) | i as u64).collect();
+        pairs.par_sort();
+        let kept = pairs.partition_point(|&p| (p >> 32) as u32 != DROP);
+        pairs.truncate(kept);
+        let key = |p: usize| (pairs[p] >> 32) as usize;
+        const CELLS: usize = 16 * 1024;
+        self.cell_start.par_chunks_mut(CELLS).enumerate().for_each(|(b, starts)| {
+            let c0 = b * CELLS;
+            let mut p = pairs.partition_point(|&q| ((q >> 32) as usize) < c0);
+            for (c, s) in (c0..).zip(starts.iter_mut()) {
+                while p < kept && key(p) < c {
+                    p += 1;
+                }
+                *s = p as u32;
             }
-        }
-        for c in 0..nc {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        let kept = self.cell_start[nc] as usize;
-        order.clear();
-        order.resize(kept, 0);
-        // Scatter with cell_start[c] as cell c's cursor: afterwards it holds the end of
-        // cell c, the start of c + 1, so shifting by one restores the starts (no second
-        // array of the grid's size).
-        for (i, &k) in keys.iter().enumerate() {
-            if k != DROP {
-                let slot = &mut self.cell_start[k as usize];
-                order[*slot as usize] = i as u32;
-                *slot += 1;
-            }
-        }
-        self.cell_start.copy_within(0..nc, 1);
-        self.cell_start[0] = 0;
+        });
+        pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
     }
 
     /// Calls `f` with each contiguous range of sorted particles in the cells within
