@@ -15,8 +15,13 @@ use neighbours::NeighbourLists;
 use rayon::prelude::*;
 pub use wcsph::WcsphParams;
 
-/// Grid cells per support radius (see [`grid`]).
+/// Grid cells per support radius of the fluid's grid (see [`grid`]).
 pub const GRID_REACH: usize = 2;
+/// Grid cells per support radius of the boundary's grid. Boundary particles lie on
+/// surfaces, so most fluid particles find no boundary cell near them: cells of h
+/// answer that with 9 ranges instead of 25, and take an eighth of the memory
+/// (measured: the two dense grids were an eighth of the peak memory at 1M particles).
+pub const BOUNDARY_GRID_REACH: usize = 1;
 
 /// Scalar type of particle data.
 pub type Real = f32;
@@ -150,7 +155,8 @@ impl FluidWorld {
         let kernel = CubicSpline::new(h);
         let margin = Vec3::repeat(h);
         let grid = Grid::new(domain_min - margin, domain_max + margin, h, GRID_REACH);
-        let sorted = BoundaryParticles::sorted(&boundary, grid.clone());
+        let bgrid = Grid::new(domain_min - margin, domain_max + margin, h, BOUNDARY_GRID_REACH);
+        let sorted = BoundaryParticles::sorted(&boundary, bgrid);
         let bodies = boundary
             .body
             .iter()
