@@ -155,6 +155,10 @@ enum BenchCommand {
         /// Worker thread counts to run each size with (default: 1 and all cores).
         #[arg(long, value_delimiter = ',')]
         threads: Option<Vec<usize>>,
+        /// Simulated seconds of the dam break to run before timing (0: the column at
+        /// rest; 0.1: the surge has reached the far wall).
+        #[arg(long, default_value_t = 0.0)]
+        flow_s: f64,
         /// Folder for speed.json and speed.svg.
         #[arg(long, default_value = "bench_out")]
         out: PathBuf,
@@ -169,6 +173,10 @@ enum BenchCommand {
         threads: usize,
         #[arg(long)]
         steps: usize,
+        #[arg(long, default_value_t = 0.0)]
+        flow_s: f64,
+        #[arg(long)]
+        paired: bool,
     },
     /// Constant, global-CFL and individual steps against a reference: error and run time
     /// (table, JSON and SVG plot).
@@ -346,19 +354,22 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             };
             crate::sample_tool::run(&input, radius, iterations, relaxation, out.as_deref(), report.as_deref())
         }
-        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, out } } => {
+        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, flow_s, out } } => {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads = threads.unwrap_or_else(|| if cores > 1 { vec![1, cores] } else { vec![1] });
             if threads.contains(&0) || sizes.contains(&0) || steps == 0 {
                 return Err(input_error("--threads, --sizes and --steps must be at least 1"));
             }
-            bench::speed(&sizes, steps, &threads, &out)
+            if !(flow_s >= 0.0 && flow_s.is_finite()) {
+                return Err(input_error(format!("--flow-s must be a finite number of seconds >= 0, got {flow_s}")));
+            }
+            bench::speed(&sizes, steps, &threads, flow_s, &out)
         }
-        Command::Bench { which: BenchCommand::SpeedRow { size, threads, steps } } => {
+        Command::Bench { which: BenchCommand::SpeedRow { size, threads, steps, flow_s, paired } } => {
             if size == 0 || threads == 0 || steps == 0 {
                 return Err(input_error("--size, --threads and --steps must be at least 1"));
             }
-            println!("{}", serde_json::to_string(&bench::speed_row(size, threads, steps)?)?);
+            println!("{}", serde_json::to_string(&bench::speed_row(size, threads, steps, flow_s, paired)?)?);
             Ok(())
         }
         Command::Bench { which: BenchCommand::Stepping { out, duration_factor, threads } } => {

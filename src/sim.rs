@@ -65,6 +65,10 @@ impl PhaseTimes {
         self.0[phase as usize] += t0.elapsed().as_secs_f64();
         r
     }
+    /// Adds `other`'s times phase by phase.
+    pub fn add(&mut self, other: &PhaseTimes) {
+        self.0.iter_mut().zip(other.0).for_each(|(a, b)| *a += b);
+    }
     /// Sum over phases.
     pub fn total(&self) -> f64 {
         self.0.iter().sum()

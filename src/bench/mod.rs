@@ -6,7 +6,7 @@ pub mod stability;
 pub mod stepping;
 
 use crate::scene::Scene;
-use crate::sim::{Phase, Simulation};
+use crate::sim::{Phase, PhaseTimes, Simulation};
 use anyhow::Context;
 use serde::Serialize;
 use std::path::Path;
@@ -34,6 +34,33 @@ pub struct SpeedRow {
     pub peak_rss_bytes_per_particle: Option<f64>,
     /// Share of the step time spent in each phase, in percent.
     pub phase_percent: Vec<(String, f64)>,
+    /// Simulated seconds of the dam break run before the timed steps (0: the column
+    /// at rest, particles still on their lattice).
+    #[serde(default)]
+    pub flow_s: f64,
+    /// With more than one thread: the median one-thread step over the median step
+    /// of this row, both from the same process, timed in alternating blocks (so
+    /// both see the same states and the same spells of a busy machine).
+    #[serde(default)]
+    pub paired_speedup: Option<f64>,
+}
+
+/// Steps that carry the dam break to the timed state quickly: the paper's CFL rule
+/// (no acoustic limit) at three times its numbers, which `cargo bench --bench
+/// salva_side_by_side` measured stable on this scene. Only the state reached matters.
+fn fast_cfl() -> crate::time::Cfl {
+    crate::time::Cfl {
+        lambda_v: 0.3,
+        lambda_f: 0.15,
+        lambda_c: f64::INFINITY,
+        dt_max: 1e-3,
+        ..crate::time::Cfl::GLOBAL
+    }
+}
+
+fn median(times: &mut [f64]) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
 }
 
 /// Radius that gives about `target` fluid particles in `scene` (count goes as r^-3).
@@ -65,45 +92,71 @@ pub fn peak_rss_bytes() -> Option<f64> {
 }
 
 /// One row of the speed benchmark: the dam break at about `target` fluid particles
-/// with `threads` workers for `steps` timed steps after 10 warm-up steps. Runs in a
-/// process of its own (`bench speed` starts one per row) so that its peak memory is
-/// its own.
-pub fn speed_row(target: usize, threads: usize, steps: usize) -> anyhow::Result<SpeedRow> {
+/// with `threads` workers for `steps` timed steps after `flow_s` simulated seconds of
+/// the dam break (see [`fast_cfl`]) and 10 warm-up steps. Runs in a process of its
+/// own (`bench speed` starts one per row) so that its peak memory is its own. With
+/// `paired` (and more than one thread) it also times one-thread steps, in blocks of 5
+/// alternating with the row's own, for [`SpeedRow::paired_speedup`]; that row's peak
+/// memory is not the row's (glibc keeps freed blocks in each thread's arena), so
+/// `bench speed` runs it in a process of its own too.
+pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paired: bool) -> anyhow::Result<SpeedRow> {
     let scene = speed_scene(target)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("worker threads")?;
-    pool.install(|| {
-        let mut sim = Simulation::new(&scene)?;
-        for _ in 0..10 {
-            sim.step(f64::INFINITY)?;
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("worker thread")?;
+    let mut sim = pool.install(|| Simulation::new(&scene))?;
+    let stepper = sim.stepper.clone();
+    sim.stepper = crate::time::Stepper::GlobalCfl(fast_cfl());
+    pool.install(|| -> anyhow::Result<()> {
+        while sim.t < flow_s {
+            sim.step(flow_s - sim.t)?;
         }
+        Ok(())
+    })?;
+    sim.stepper = stepper;
+    let step = |sim: &mut Simulation, on: &rayon::ThreadPool| -> anyhow::Result<f64> {
+        let t0 = Instant::now();
+        on.install(|| sim.step(f64::INFINITY))?;
+        Ok(t0.elapsed().as_secs_f64())
+    };
+    for _ in 0..10 {
+        step(&mut sim, &pool)?;
+    }
+    let (mut times, mut single_times) = (Vec::with_capacity(steps), Vec::new());
+    let mut phases = PhaseTimes::default();
+    const BLOCK: usize = 5;
+    while times.len() < steps {
         sim.phase_times = Default::default();
-        let mut times = Vec::with_capacity(steps);
-        for _ in 0..steps {
-            let t0 = Instant::now();
-            sim.step(f64::INFINITY)?;
-            times.push(t0.elapsed().as_secs_f64());
+        for _ in 0..BLOCK.min(steps - times.len()) {
+            times.push(step(&mut sim, &pool)?);
         }
-        let n = sim.world.fluid.len();
-        let total: f64 = times.iter().sum();
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
-        let phase_total = sim.phase_times.total().max(1e-12);
-        Ok(SpeedRow {
-            fluid_particles: n,
-            boundary_particles: sim.world.boundary.len(),
-            particle_radius_m: scene.solver.particle_radius,
-            threads,
-            steps,
-            mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
-            us_per_particle_step: median * 1e6 / n as f64,
-            mean_us_per_particle_step: total * 1e6 / (steps as f64 * n as f64),
-            ms_per_step: median * 1e3,
-            peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / n as f64),
-            phase_percent: Phase::ALL
-                .iter()
-                .map(|p| (p.name().to_string(), 100.0 * sim.phase_times.0[*p as usize] / phase_total))
-                .collect(),
-        })
+        phases.add(&sim.phase_times);
+        if paired && threads > 1 {
+            for _ in 0..BLOCK {
+                single_times.push(step(&mut sim, &single)?);
+            }
+        }
+    }
+    let n = sim.world.fluid.len();
+    let total: f64 = times.iter().sum();
+    let median_step = median(&mut times);
+    let phase_total = phases.total().max(1e-12);
+    Ok(SpeedRow {
+        fluid_particles: n,
+        boundary_particles: sim.world.boundary.len(),
+        particle_radius_m: scene.solver.particle_radius,
+        threads,
+        steps,
+        mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
+        us_per_particle_step: median_step * 1e6 / n as f64,
+        mean_us_per_particle_step: total * 1e6 / (steps as f64 * n as f64),
+        ms_per_step: median_step * 1e3,
+        peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / n as f64),
+        phase_percent: Phase::ALL
+            .iter()
+            .map(|p| (p.name().to_string(), 100.0 * phases.0[*p as usize] / phase_total))
+            .collect(),
+        flow_s,
+        paired_speedup: (!single_times.is_empty()).then(|| median(&mut single_times) / median_step),
     })
 }
 
@@ -111,35 +164,52 @@ pub fn speed_row(target: usize, threads: usize, steps: usize) -> anyhow::Result<
 /// process (`fluidrig bench speed-row`); prints a table of microseconds per
 /// fluid-particle step (median step), the share of each phase, the speedup over one
 /// thread and the peak memory per particle; writes `DIR/speed.json` and `DIR/speed.svg`.
-pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], out_dir: &Path) -> anyhow::Result<()> {
+pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let exe = std::env::current_exe().context("locating the fluidrig binary")?;
     let mut sizes = sizes.to_vec();
     sizes.sort_unstable();
     let mut rows: Vec<SpeedRow> = Vec::new();
-    println!("dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {steps} timed steps per row");
+    let run_row = |target: usize, nt: usize, paired: bool| -> anyhow::Result<SpeedRow> {
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.args(["bench", "speed-row", "--size", &target.to_string(), "--threads", &nt.to_string()]).args([
+            "--steps",
+            &steps.to_string(),
+            "--flow-s",
+            &flow_s.to_string(),
+        ]);
+        if paired {
+            cmd.arg("--paired");
+        }
+        let out = cmd.output().context("running a benchmark row")?;
+        if !out.status.success() {
+            anyhow::bail!("benchmark row {target} x {nt} failed: {}", String::from_utf8_lossy(&out.stderr));
+        }
+        serde_json::from_slice(&out.stdout).context("reading a benchmark row")
+    };
+    let state = if flow_s > 0.0 { format!("after {flow_s} s of flow") } else { "column at rest".to_string() };
     println!(
-        "{:>9} {:>9} {:>10} {:>7} {:>7} {:>9} {:>10} {:>9} {:>8}  phases (% of step)",
-        "fluid", "boundary", "radius_m", "threads", "neigh", "ms/step", "us/p-step", "speedup", "B/part"
+        "dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {steps} timed steps per row, {state}"
+    );
+    println!("speedup: over the 1-thread row; paired: over 1-thread steps timed in the same process, alternating");
+    println!(
+        "{:>9} {:>9} {:>10} {:>7} {:>7} {:>9} {:>10} {:>9} {:>7} {:>8}  phases (% of step)",
+        "fluid", "boundary", "radius_m", "threads", "neigh", "ms/step", "us/p-step", "speedup", "paired", "B/part"
     );
     for &target in &sizes {
         for &nt in threads {
-            let out = std::process::Command::new(&exe)
-                .args(["bench", "speed-row", "--size", &target.to_string(), "--threads", &nt.to_string()])
-                .args(["--steps", &steps.to_string()])
-                .output()
-                .context("running a benchmark row")?;
-            if !out.status.success() {
-                anyhow::bail!("benchmark row {target} x {nt} failed: {}", String::from_utf8_lossy(&out.stderr));
+            let mut row = run_row(target, nt, false)?;
+            if nt > 1 && threads.contains(&1) {
+                row.paired_speedup = run_row(target, nt, true)?.paired_speedup;
             }
-            let row: SpeedRow = serde_json::from_slice(&out.stdout).context("reading a benchmark row")?;
             let one = rows.iter().find(|r| r.fluid_particles == row.fluid_particles && r.threads == 1);
             let speedup =
                 one.map_or("-".to_string(), |o| format!("{:.2}x", o.us_per_particle_step / row.us_per_particle_step));
             let phases: Vec<String> =
                 row.phase_percent.iter().filter(|(_, v)| *v >= 0.5).map(|(k, v)| format!("{k} {v:.0}")).collect();
+            let paired = row.paired_speedup.map_or("-".to_string(), |s| format!("{s:.2}x"));
             println!(
-                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>9} {:>8.0}  {}",
+                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>9} {:>7} {:>8.0}  {}",
                 row.fluid_particles,
                 row.boundary_particles,
                 row.particle_radius_m,
@@ -148,6 +218,7 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], out_dir: &Path) -
                 row.ms_per_step,
                 row.us_per_particle_step,
                 speedup,
+                paired,
                 row.peak_rss_bytes_per_particle.unwrap_or(f64::NAN),
                 phases.join(", ")
             );
