@@ -32,6 +32,24 @@ fn grow(list: &mut Vec<u32>) {
     }
 }
 
+/// Appends to `list` the candidates of `range` for which `keep` holds, without a
+/// branch on `keep` (true for about one candidate in four, in no predictable pattern):
+/// every candidate is written, and the end of the list advances only past kept ones.
+#[inline(always)]
+fn keep_within(list: &mut Vec<u32>, range: std::ops::Range<usize>, keep: impl Fn(usize) -> bool) {
+    list.reserve(range.len());
+    let base = list.len();
+    let spare = list.spare_capacity_mut();
+    let mut n = 0;
+    for j in range {
+        spare[n].write(j as u32);
+        n += keep(j) as usize;
+    }
+    // SAFETY: the n slots after `base` were written above (each kept candidate's
+    // slot is written before n passes it), and `reserve` made room for them.
+    unsafe { list.set_len(base + n) };
+}
+
 /// Particles per block of neighbour lists (also the rayon work unit of the passes).
 pub const BLOCK: usize = 256;
 
@@ -128,35 +146,20 @@ impl NeighbourLists {
                 grow(&mut blk.fluid);
                 grow(&mut blk.bnd);
                 let xi = x[i];
-                let mut sf = 0.0f32;
+                let f0 = blk.fluid.len();
                 grid.for_each_range(&xi, |r| {
-                    for j in r {
-                        let r2 = (xi - x[j]).norm_squared();
-                        if j != i && r2 < h2 {
-                            blk.fluid.push(j as u32);
-                            if let Some(k) = &kernel {
-                                sf += k.w(r2.sqrt());
-                            }
-                        }
-                    }
+                    keep_within(&mut blk.fluid, r, |j| j != i && (xi - x[j]).norm_squared() < h2)
                 });
                 blk.fluid_off.push(blk.fluid.len() as u32);
-                let mut sb = 0.0f32;
+                let b0 = blk.bnd.len();
                 if !bx.is_empty() {
-                    bgrid.for_each_range(&xi, |r| {
-                        for k in r {
-                            let r2 = (xi - bx[k]).norm_squared();
-                            if r2 < h2 {
-                                blk.bnd.push(k as u32);
-                                if let Some(kern) = &kernel {
-                                    sb += psi[k] * kern.w(r2.sqrt());
-                                }
-                            }
-                        }
-                    });
+                    bgrid.for_each_range(&xi, |r| keep_within(&mut blk.bnd, r, |k| (xi - bx[k]).norm_squared() < h2));
                 }
                 blk.bnd_off.push(blk.bnd.len() as u32);
                 if let (Some(k), Some(rho)) = (&kernel, rho.as_deref_mut()) {
+                    let sf: f32 = blk.fluid[f0..].iter().map(|&j| k.w((xi - x[j as usize]).norm())).sum();
+                    let sb: f32 =
+                        blk.bnd[b0..].iter().map(|&kk| psi[kk as usize] * k.w((xi - bx[kk as usize]).norm())).sum();
                     rho[i - start] = mass * k.w_zero() + mass * sf + sb;
                 }
             }
