@@ -137,6 +137,16 @@ fn main() -> anyhow::Result<()> {
             c_auto,
             Stepper::GlobalCfl(Cfl { lambda_v: 0.3, lambda_f: 0.15, ..no_acoustic }),
         ),
+        // Monaghan's c_s = 10 v_max aims at about 1 % density variation; this scene's
+        // shipped c_s gives 0.1 % mean compression, so a third of it still keeps near
+        // 1 % (compression goes as 1 / c_s^2), with the acoustic limit kept: the step
+        // grows the honest way.
+        ("fluidrig, c_s / 3, acoustic kept", c_auto / 3.0, Stepper::GlobalCfl(g)),
+        (
+            "fluidrig, c_s / 3, ac. kept, CFL x3",
+            c_auto / 3.0,
+            Stepper::GlobalCfl(Cfl { lambda_v: 0.3, lambda_f: 0.15, ..g }),
+        ),
         // Individual steps at the global numbers (twice the paper's individual ones).
         ("fluidrig individual, CFL x2, no ac.", c_auto, Stepper::Individual(no_acoustic)),
     ];
@@ -233,12 +243,12 @@ fn main() -> anyhow::Result<()> {
 
     sides.push(salva);
     println!(
-        "{:<32} {:>7} {:>8} {:>10} {:>11} {:>12} {:>10} {:>10} {:>9}",
+        "{:<36} {:>7} {:>8} {:>10} {:>11} {:>12} {:>10} {:>10} {:>9}",
         "solver", "steps", "wall s", "us/p-step", "us/p-frame", "wall s/sim s", "mean |err|", "mean compr", "front RMS"
     );
     for s in &sides {
         println!(
-            "{:<32} {:>7} {:>8.2} {:>10.3} {:>11} {:>12.1} {:>9.2}% {:>9.2}% {:>8.1}%",
+            "{:<36} {:>7} {:>8.2} {:>10.3} {:>11} {:>12.1} {:>9.2}% {:>9.2}% {:>8.1}%",
             s.solver,
             s.steps,
             s.wall_s,
