@@ -24,11 +24,12 @@ pub struct DensitySum<'a> {
 /// any particle has (about 30 fluid neighbours at rest density with h = 2 spacings).
 const HEADROOM: usize = 256;
 
-/// Makes room for one more particle's neighbours, growing by an eighth at a time.
+/// Makes room for `need` more entries, growing by an eighth at a time (`Vec::reserve`
+/// would double).
 #[inline(always)]
-fn grow(list: &mut Vec<u32>) {
-    if list.capacity() - list.len() < HEADROOM {
-        list.reserve_exact(HEADROOM.max(list.len() / 8));
+fn grow(list: &mut Vec<u32>, need: usize) {
+    if list.capacity() - list.len() < need {
+        list.reserve_exact(need.max(list.len() / 8));
     }
 }
 
@@ -37,7 +38,7 @@ fn grow(list: &mut Vec<u32>) {
 /// every candidate is written, and the end of the list advances only past kept ones.
 #[inline(always)]
 fn keep_within(list: &mut Vec<u32>, range: std::ops::Range<usize>, keep: impl Fn(usize) -> bool) {
-    list.reserve(range.len());
+    grow(list, range.len());
     let base = list.len();
     let spare = list.spare_capacity_mut();
     let mut n = 0;
@@ -143,8 +144,8 @@ impl NeighbourLists {
                     blk.bnd_off.push(blk.bnd.len() as u32);
                     continue;
                 }
-                grow(&mut blk.fluid);
-                grow(&mut blk.bnd);
+                grow(&mut blk.fluid, HEADROOM);
+                grow(&mut blk.bnd, HEADROOM);
                 let xi = x[i];
                 let f0 = blk.fluid.len();
                 grid.for_each_range(&xi, |r| {
