@@ -86,15 +86,15 @@ impl Grid {
     pub fn sort(&mut self, keys: &[u32], order: &mut Vec<u32>) {
         let mut pairs: Vec<u64> = keys.par_iter().enumerate().map(|(i, &k)| ((k as u64) << 32) | i as u64).collect();
         pairs.par_sort();
-        let kept = pairs.partition_point(|&p| (p >> 32) as u32 != DROP);
+        let cell = |pair: u64| (pair >> 32) as usize;
+        let kept = pairs.partition_point(|&q| cell(q) != DROP as usize);
         pairs.truncate(kept);
-        let key = |p: usize| (pairs[p] >> 32) as usize;
         const CELLS: usize = 16 * 1024;
         self.cell_start.par_chunks_mut(CELLS).enumerate().for_each(|(b, starts)| {
             let c0 = b * CELLS;
-            let mut p = pairs.partition_point(|&q| ((q >> 32) as usize) < c0);
+            let mut p = pairs.partition_point(|&q| cell(q) < c0);
             for (c, s) in (c0..).zip(starts.iter_mut()) {
-                while p < kept && key(p) < c {
+                while p < kept && cell(pairs[p]) < c {
                     p += 1;
                 }
                 *s = p as u32;
