@@ -20,16 +20,17 @@ pub struct DensitySum<'a> {
     pub rho: &'a mut [f32],
 }
 
-/// Free room a list keeps before each particle's neighbours are appended: more than
-/// any particle has (about 30 fluid neighbours at rest density with h = 2 spacings).
+/// The least a list grows by: more candidates than one particle's query has (about
+/// 125 at rest density with h = 2 spacings), so a list grows about once per particle
+/// at most while it starts up.
 const HEADROOM: usize = 256;
 
-/// Makes room for `need` more entries, growing by an eighth at a time (`Vec::reserve`
-/// would double).
+/// Makes room for `need` more entries, growing by an eighth at a time and by at least
+/// [`HEADROOM`] (`Vec::reserve` would double).
 #[inline(always)]
 fn grow(list: &mut Vec<u32>, need: usize) {
     if list.capacity() - list.len() < need {
-        list.reserve_exact(need.max(list.len() / 8));
+        list.reserve_exact(need.max(HEADROOM).max(list.len() / 8));
     }
 }
 
@@ -47,7 +48,7 @@ fn keep_within(list: &mut Vec<u32>, range: std::ops::Range<usize>, keep: impl Fn
         n += keep(j) as usize;
     }
     // SAFETY: the n slots after `base` were written above (each kept candidate's
-    // slot is written before n passes it), and `reserve` made room for them.
+    // slot is written before n passes it), and `grow` made room for them.
     unsafe { list.set_len(base + n) };
 }
 
@@ -144,8 +145,6 @@ impl NeighbourLists {
                     blk.bnd_off.push(blk.bnd.len() as u32);
                     continue;
                 }
-                grow(&mut blk.fluid, HEADROOM);
-                grow(&mut blk.bnd, HEADROOM);
                 let xi = x[i];
                 let f0 = blk.fluid.len();
                 grid.for_each_range(&xi, |r| {
