@@ -132,11 +132,7 @@ fn main() -> anyhow::Result<()> {
         ("fluidrig, no acoustic limit", c_auto, Stepper::GlobalCfl(no_acoustic)),
         ("fluidrig, c_s / 2, no acoustic", 0.5 * c_auto, Stepper::GlobalCfl(no_acoustic)),
         ("fluidrig, CFL x2, no acoustic", c_auto, Stepper::GlobalCfl(x2)),
-        (
-            "fluidrig, CFL x3, no acoustic",
-            c_auto,
-            Stepper::GlobalCfl(Cfl { lambda_v: 0.3, lambda_f: 0.15, ..no_acoustic }),
-        ),
+        ("fluidrig, CFL x3, no acoustic", c_auto, Stepper::GlobalCfl(fluidrig::bench::fast_cfl())),
         // Monaghan's c_s = 10 v_max aims at about 1 % density variation; this scene's
         // shipped c_s gives 0.1 % mean compression, so a third of it still keeps near
         // 1 % (compression goes as 1 / c_s^2), with the acoustic limit kept: the step

@@ -46,9 +46,10 @@ pub struct SpeedRow {
 }
 
 /// Steps that carry the dam break to the timed state quickly: the paper's CFL rule
-/// (no acoustic limit) at three times its numbers, which `cargo bench --bench
-/// salva_side_by_side` measured stable on this scene. Only the state reached matters.
-fn fast_cfl() -> crate::time::Cfl {
+/// (no acoustic limit) at three times its numbers, with steps of at most 1 ms; `cargo
+/// bench --bench salva_side_by_side` runs this scene with it ("CFL x3, no acoustic")
+/// and measures it stable and accurate. For `bench speed` only the state reached matters.
+pub fn fast_cfl() -> crate::time::Cfl {
     crate::time::Cfl {
         lambda_v: 0.3,
         lambda_f: 0.15,
