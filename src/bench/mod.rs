@@ -105,7 +105,7 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("worker threads")?;
     let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("worker thread")?;
     let mut sim = pool.install(|| Simulation::new(&scene))?;
-    let stepper = sim.stepper.clone();
+    let stepper = sim.stepper;
     sim.stepper = crate::time::Stepper::GlobalCfl(fast_cfl());
     pool.install(|| -> anyhow::Result<()> {
         while sim.t < flow_s {
