@@ -1,8 +1,9 @@
 //! The kernel and the neighbour search: properties with known answers.
 
+mod common;
 use fluidrig::sph::grid::{Grid, DROP};
 use fluidrig::sph::kernel::CubicSpline;
-use fluidrig::sph::neighbours::NeighbourLists;
+use fluidrig::sph::neighbours::{NeighbourLists, BLOCK};
 use fluidrig::sph::Vec3;
 use fluidrig::util::SplitMix64;
 use std::collections::BTreeSet;
@@ -114,8 +115,8 @@ fn grid_search_equals_brute_force_on_random_clouds_and_cell_edges() {
             assert_eq!(got.len(), lists.fluid_of(i).len(), "no duplicates");
             assert_eq!(got, expect[i], "reach {reach}: fluid neighbours of particle {i} at {:?}", sorted[i]);
             pairs += got.len();
-            let blk = &lists.blocks[i / fluidrig::sph::neighbours::BLOCK];
-            let gotb: BTreeSet<u32> = blk.bnd_of(i % fluidrig::sph::neighbours::BLOCK).iter().copied().collect();
+            let blk = &lists.blocks[i / BLOCK];
+            let gotb: BTreeSet<u32> = blk.bnd_of(i % BLOCK).iter().copied().collect();
             let expb: BTreeSet<u32> = (0..bsorted.len() as u32)
                 .filter(|&k| (sorted[i] - bsorted[k as usize]).norm_squared() < h * h)
                 .collect();
@@ -134,4 +135,61 @@ fn sort_is_stable_and_drops_marked_particles() {
     let mut order = Vec::new();
     grid.sort(&keys, &mut order);
     assert_eq!(order, vec![1, 0, 2]);
+}
+
+/// The 8-wide (AVX2) list build and force pass against the one-at-a-time ones, on the
+/// dam break with a floating body after 0.15 s of flow (splashes, walls and a moving
+/// body in the lists), with every particle active under individual steps so that the
+/// density rates are compared too.
+#[test]
+fn eight_wide_and_scalar_passes_agree() {
+    use fluidrig::scene::Scene;
+    use fluidrig::sim::Simulation;
+    use fluidrig::sph::neighbours::SimdPath;
+    use fluidrig::sph::FluidWorld;
+
+    let scene = Scene::load(&common::repo_path("config/scenes/dam_break_floating_body.yaml")).expect("scene");
+    let mut sim = Simulation::new(&scene).expect("sim");
+    sim.run_until(0.15, |_| {}).expect("run");
+    let wide = SimdPath::Auto.wide();
+    if !wide {
+        eprintln!("NOTE: this CPU has no AVX2: both sides below take the scalar path");
+    }
+    let pass = |path: SimdPath| -> FluidWorld {
+        let mut w = sim.world.clone();
+        w.lists.path = path;
+        w.enable_individual_steps();
+        w.update_neighbours();
+        w.compute_densities();
+        w.compute_accelerations();
+        w
+    };
+    let (s, v) = (pass(SimdPath::Scalar), pass(SimdPath::Auto));
+    let n = s.fluid.len();
+    assert!(n > 1000, "the scene has fluid");
+    for i in 0..n {
+        assert_eq!(s.lists.fluid_of(i), v.lists.fluid_of(i), "fluid neighbours of {i}");
+        let (bs, bv) = (&s.lists.blocks[i / BLOCK], &v.lists.blocks[i / BLOCK]);
+        assert_eq!(bs.bnd_of(i % BLOCK), bv.bnd_of(i % BLOCK), "boundary neighbours of {i}");
+    }
+    // Both sides add the same f32 terms (about 30 fluid and up to 30 boundary ones per
+    // particle) in another order: each ordering's rounding error is below
+    // n_terms * 2^-24 of the sum of the terms' magnitudes. Densities' terms are all
+    // positive, so 60 * 6e-8 = 4e-6 of rho bounds it; 1e-5 leaves room.
+    let max_rho = (0..n).map(|i| ((s.fluid.rho[i] - v.fluid.rho[i]) / s.fluid.rho[i]).abs()).fold(0.0, f32::max);
+    assert!(max_rho < 1e-5, "densities differ by up to {max_rho:e} (relative)");
+    // Pressure terms of a pair cancel against those of the pair opposite, so the error
+    // is relative to the terms, not to their sum. In this scene (h = 0.05 m, c_s = 24
+    // m/s) one pair's pressure term m (p_i + p_j) / rho^2 |grad W| is about 70 m/s^2 at 1 %
+    // compression, and 60 such terms' rounding is below 60 * 6e-8 * 60 * 70 = 0.015 m/s^2:
+    // 0.02 m/s^2, plus 1e-5 of a large |a_i| (a hit on a wall).
+    let max_a =
+        (0..n).map(|i| (s.fluid.a[i] - v.fluid.a[i]).norm() / (0.02 + 1e-5 * s.fluid.a[i].norm())).fold(0.0, f32::max);
+    assert!(max_a < 1.0, "accelerations differ by up to {max_a} of the bound");
+    let (ds, dv) = (&s.fluid.steps.as_ref().expect("steps").drho, &v.fluid.steps.as_ref().expect("steps").drho);
+    let scale = ds.iter().map(|d| d.abs()).fold(0.0, f32::max).max(1.0);
+    let max_d = ds.iter().zip(dv).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    // Rates sum terms of both signs, each below the largest rate: 60 * 6e-8 of it, so 1e-5.
+    assert!(max_d < 1e-5 * scale, "density rates differ by up to {max_d} (largest {scale}) kg/m^3/s");
+    eprintln!("8-wide {wide}: rho {max_rho:e} relative, a {max_a:.3} of its bound, drho/dt {max_d:e} of {scale:e}");
 }

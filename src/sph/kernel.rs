@@ -43,6 +43,11 @@ impl CubicSpline {
     }
 
     /// W(0), the self contribution.
+    /// (1 / h, sigma): what a vectorised [`Self::w`] needs.
+    pub fn lane_constants(&self) -> (Real, Real) {
+        (self.inv_h, self.sigma)
+    }
+
     pub fn w_zero(&self) -> Real {
         self.sigma
     }

@@ -14,6 +14,7 @@
 //! h is the kernel's support radius throughout, so alpha and sigma are relative to it.
 
 use super::boundary_akinci2012::STATIC;
+use super::kernel::CubicSpline;
 use super::neighbours::{block_chunks, BLOCK};
 use super::{FluidWorld, Vec3};
 
@@ -115,6 +116,9 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
         Some(st) => (Some(&st.active[..]), Some(&mut st.drho[..])),
         None => (None, None),
     };
+    let ff =
+        FluidPairs { x, v, rho, p_rho2, kernel: k, mass: m, visc_c, eps, tension: prm.tension, div: drho.is_some() };
+    let wide = w.lists.path.wide();
     let drho_chunks = block_chunks(drho, f.a.len());
     let per_block: Vec<Vec<[V64; 2]>> =
         f.a.par_chunks_mut(BLOCK)
@@ -129,28 +133,10 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                         continue;
                     }
                     let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-                    let mut div = 0.0f32;
                     // p_i / rho_i^2, unclamped.
                     let p_raw = p_rho2[i];
                     let pi = prm.fluid_pressure(p_raw);
-                    let mut a = Vec3::zeros();
-                    for &j in blk.fluid_of(l) {
-                        let j = j as usize;
-                        let d = xi - x[j];
-                        let r2 = d.norm_squared();
-                        let r = r2.sqrt();
-                        // Viscosity only for approaching pairs (v_ij . x_ij < 0), as
-                        // max(-v_ij . x_ij, 0): branch-free, since the sign is random
-                        // in a resting fluid, and with one division.
-                        let vd = (vi - v[j]).dot(&d);
-                        let visc = visc_c * (-vd).max(0.0) / ((rhoi + rho[j]) * (r2 + eps));
-                        let s = pi + prm.fluid_pressure(p_rho2[j]) + visc;
-                        let g = k.grad(d, r);
-                        if drho.is_some() {
-                            div += (vi - v[j]).dot(&g);
-                        }
-                        a -= g * (m * s);
-                    }
+                    let (mut a, mut div) = ff.terms(blk.fluid_of(l), i, pi, wide);
                     div *= m;
                     let kappa_p = if p_raw >= 0.0 { 2.0 * p_raw } else { prm.adhesion * p_raw };
                     let nu_b = prm.friction * h * c / (2.0 * rhoi);
@@ -192,4 +178,158 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
         }
     }
     w.body_forces = total;
+}
+
+/// What the fluid-fluid terms of the force pass read.
+struct FluidPairs<'a> {
+    x: &'a [Vec3],
+    v: &'a [Vec3],
+    rho: &'a [f32],
+    p_rho2: &'a [f32],
+    kernel: CubicSpline,
+    mass: f32,
+    /// nu (rho_i + rho_j) of the fluid viscosity.
+    visc_c: f32,
+    /// 0.01 h^2 of the viscosity's denominator.
+    eps: f32,
+    tension: bool,
+    /// Whether the density rate is wanted.
+    div: bool,
+}
+
+impl FluidPairs<'_> {
+    #[inline(always)]
+    fn pressure(&self, p: f32) -> f32 {
+        if self.tension {
+            p
+        } else {
+            p.max(0.0)
+        }
+    }
+
+    /// Particle i's pressure and viscosity acceleration from its fluid neighbours
+    /// `list`, and (when wanted) sum_j m (v_i - v_j) . grad W_ij; `pi` is its
+    /// p_i / rho_i^2 as the pressure term uses it. With `wide`, 8 neighbours at a time.
+    #[inline(always)]
+    fn terms(&self, list: &[u32], i: usize, pi: f32, wide: bool) -> (Vec3, f32) {
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            // SAFETY: `wide` comes from `SimdPath::wide`, true only with AVX2; the
+            // list holds indices of particles of these arrays.
+            return unsafe { avx2::terms(self, list, i, pi) };
+        }
+        let _ = wide;
+        self.terms_scalar(list, i, pi)
+    }
+
+    fn terms_scalar(&self, list: &[u32], i: usize, pi: f32) -> (Vec3, f32) {
+        let (x, v, rho) = (self.x, self.v, self.rho);
+        let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+        let (mut a, mut div) = (Vec3::zeros(), 0.0f32);
+        for &j in list {
+            let j = j as usize;
+            let d = xi - x[j];
+            let r2 = d.norm_squared();
+            let r = r2.sqrt();
+            // Viscosity only for approaching pairs (v_ij . x_ij < 0), as
+            // max(-v_ij . x_ij, 0): branch-free, since the sign is random in a
+            // resting fluid, and with one division.
+            let vd = (vi - v[j]).dot(&d);
+            let visc = self.visc_c * (-vd).max(0.0) / ((rhoi + rho[j]) * (r2 + self.eps));
+            let s = pi + self.pressure(self.p_rho2[j]) + visc;
+            let g = self.kernel.grad(d, r);
+            if self.div {
+                div += (vi - v[j]).dot(&g);
+            }
+            a -= g * (self.mass * s);
+        }
+        (a, div * self.mass)
+    }
+}
+
+/// The fluid-fluid terms 8 neighbours at a time: positions, velocities, densities and
+/// pressures gathered, the scalar path's operations in lanes, one sum per lane.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{FluidPairs, Vec3};
+    use std::arch::x86_64::*;
+
+    #[inline(always)]
+    unsafe fn hsum(v: __m256) -> f32 {
+        let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+        let s = _mm_add_ss(s, _mm_shuffle_ps::<1>(s, s));
+        _mm_cvtss_f32(s)
+    }
+
+    /// [`FluidPairs::terms_scalar`] in lanes. A list's last lanes are filled with i
+    /// itself, whose terms are exactly zero (grad W(0) is zero, and so is its viscosity).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `list` and `i` must index the pass's arrays.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn terms(p: &FluidPairs, list: &[u32], i: usize, pi: f32) -> (Vec3, f32) {
+        let (xi, vi, rhoi) = (p.x[i], p.v[i], p.rho[i]);
+        let xs = p.x.as_ptr() as *const f32;
+        let vs = p.v.as_ptr() as *const f32;
+        let set = _mm256_set1_ps;
+        let (xix, xiy, xiz) = (set(xi.x), set(xi.y), set(xi.z));
+        let (vix, viy, viz) = (set(vi.x), set(vi.y), set(vi.z));
+        let (rhoi_v, pi_v, eps, visc_c) = (set(rhoi), set(pi), set(p.eps), set(p.visc_c));
+        let (k_inv_h, k_sigma) = p.kernel.lane_constants();
+        let h = 1.0 / k_inv_h;
+        let (inv_h, sig_inv_h, tiny) = (set(k_inv_h), set(k_sigma * k_inv_h), set(1e-9 * h));
+        let (neg_six, minus_m) = (set(-6.0 * k_sigma * k_inv_h), set(-p.mass));
+        let zero = _mm256_setzero_ps();
+        let one = set(1.0);
+        let (mut ax, mut ay, mut az, mut div) = (zero, zero, zero, zero);
+        let mut tail = [i as u32; 8];
+        let mut at = 0;
+        while at < list.len() {
+            let idx = if at + 8 <= list.len() {
+                _mm256_loadu_si256(list.as_ptr().add(at) as *const __m256i)
+            } else {
+                tail[..list.len() - at].copy_from_slice(&list[at..]);
+                _mm256_loadu_si256(tail.as_ptr() as *const __m256i)
+            };
+            at += 8;
+            let i3 = _mm256_add_epi32(_mm256_add_epi32(idx, idx), idx);
+            let dx = _mm256_sub_ps(xix, _mm256_i32gather_ps::<4>(xs, i3));
+            let dy = _mm256_sub_ps(xiy, _mm256_i32gather_ps::<4>(xs.add(1), i3));
+            let dz = _mm256_sub_ps(xiz, _mm256_i32gather_ps::<4>(xs.add(2), i3));
+            let r2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+            let r = _mm256_sqrt_ps(r2);
+            let vx = _mm256_sub_ps(vix, _mm256_i32gather_ps::<4>(vs, i3));
+            let vy = _mm256_sub_ps(viy, _mm256_i32gather_ps::<4>(vs.add(1), i3));
+            let vz = _mm256_sub_ps(viz, _mm256_i32gather_ps::<4>(vs.add(2), i3));
+            let vd = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vx, dx), _mm256_mul_ps(vy, dy)), _mm256_mul_ps(vz, dz));
+            let rhoj = _mm256_i32gather_ps::<4>(p.rho.as_ptr(), idx);
+            let mut pj = _mm256_i32gather_ps::<4>(p.p_rho2.as_ptr(), idx);
+            if !p.tension {
+                pj = _mm256_max_ps(pj, zero);
+            }
+            let approach = _mm256_max_ps(_mm256_sub_ps(zero, vd), zero);
+            let visc = _mm256_div_ps(
+                _mm256_mul_ps(visc_c, approach),
+                _mm256_mul_ps(_mm256_add_ps(rhoi_v, rhoj), _mm256_add_ps(r2, eps)),
+            );
+            let s = _mm256_add_ps(_mm256_add_ps(pi_v, pj), visc);
+            // grad W = d * dW/dr / r (CubicSpline::grad).
+            let q = _mm256_mul_ps(r, inv_h);
+            let t = _mm256_max_ps(_mm256_sub_ps(one, q), zero);
+            let inner =
+                _mm256_mul_ps(_mm256_mul_ps(sig_inv_h, q), _mm256_sub_ps(_mm256_mul_ps(set(18.0), q), set(12.0)));
+            let outer = _mm256_mul_ps(_mm256_mul_ps(neg_six, t), t);
+            let dwdr = _mm256_blendv_ps(outer, inner, _mm256_cmp_ps::<_CMP_LE_OQ>(q, set(0.5)));
+            let f = _mm256_and_ps(_mm256_div_ps(dwdr, r), _mm256_cmp_ps::<_CMP_GT_OQ>(r, tiny));
+            if p.div {
+                div = _mm256_add_ps(div, _mm256_mul_ps(vd, f));
+            }
+            let c = _mm256_mul_ps(f, _mm256_mul_ps(minus_m, s));
+            ax = _mm256_add_ps(ax, _mm256_mul_ps(dx, c));
+            ay = _mm256_add_ps(ay, _mm256_mul_ps(dy, c));
+            az = _mm256_add_ps(az, _mm256_mul_ps(dz, c));
+        }
+        (Vec3::new(hsum(ax), hsum(ay), hsum(az)), hsum(div) * p.mass)
+    }
 }
