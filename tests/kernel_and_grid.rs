@@ -193,3 +193,49 @@ fn eight_wide_and_scalar_passes_agree() {
     assert!(max_d < 1e-5 * scale, "density rates differ by up to {max_d} (largest {scale}) kg/m^3/s");
     eprintln!("8-wide {wide}: rho {max_rho:e} relative, a {max_a:.3} of its bound, drho/dt {max_d:e} of {scale:e}");
 }
+
+/// The density rate the force pass gives individual steps (the continuity equation,
+/// drho_i/dt = sum_j m (v_i - v_j) . grad W_ij + sum_k Psi_k (v_i - v_k) . grad W_ik)
+/// is the time derivative of the summation density for the same kernel, so it must
+/// equal a central difference of summed densities with the particles moved by
+/// -v dt / 2 and +v dt / 2 (static walls), on both paths.
+#[test]
+fn density_rate_is_the_derivative_of_the_summed_density() {
+    use fluidrig::scene::Scene;
+    use fluidrig::sim::Simulation;
+    use fluidrig::sph::neighbours::SimdPath;
+
+    let scene = Scene::load(&common::repo_path("config/scenes/dam_break_martin_moyce.yaml")).expect("scene");
+    let mut sim = Simulation::new(&scene).expect("sim");
+    sim.run_until(0.1, |_| {}).expect("run");
+    for path in [SimdPath::Scalar, SimdPath::Auto] {
+        let mut w = sim.world.clone();
+        w.lists.path = path;
+        w.enable_individual_steps();
+        w.update_neighbours();
+        w.compute_densities();
+        w.compute_accelerations();
+        let drho = w.fluid.steps.as_ref().expect("steps").drho.clone();
+        let dt = 1e-4f32;
+        let moved = |sign: f32| {
+            let mut m = w.clone();
+            for (x, v) in m.fluid.x.iter_mut().zip(&w.fluid.v) {
+                *x += v * (sign * 0.5 * dt);
+            }
+            // Same order (no sort): the grid's cells are still right to within
+            // v dt / 2 = 0.1 mm, where W and its gradient vanish at r = h anyway.
+            m.fluid.steps = None;
+            m.build_lists();
+            m.fluid.rho
+        };
+        let (lo, hi) = (moved(-1.0), moved(1.0));
+        let scale = drho.iter().map(|d| d.abs()).fold(0.0, f32::max);
+        assert!(scale > 100.0, "the flow compresses and expands: largest rate {scale}");
+        // Central difference error: dt^2 / 24 rho''' plus f32 rounding of rho (about
+        // 1e-4 kg/m^3 over dt = 1e-4 s: 1 kg/m^3/s); 1 % of the largest rate
+        // bounds both here, and a rate off by a factor (the particle mass, say) fails.
+        let worst = (0..drho.len()).map(|i| ((hi[i] - lo[i]) / dt - drho[i]).abs()).fold(0.0, f32::max);
+        assert!(worst < 0.01 * scale, "{path:?}: rate off the difference by {worst} (largest rate {scale})");
+        eprintln!("{path:?}: drho/dt against the central difference: worst {worst:.2} of {scale:.0} kg/m^3/s");
+    }
+}

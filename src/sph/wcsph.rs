@@ -137,7 +137,6 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
                     let p_raw = p_rho2[i];
                     let pi = prm.fluid_pressure(p_raw);
                     let (mut a, mut div) = ff.terms(blk.fluid_of(l), i, pi, wide);
-                    div *= m;
                     let kappa_p = if p_raw >= 0.0 { 2.0 * p_raw } else { prm.adhesion * p_raw };
                     let nu_b = prm.friction * h * c / (2.0 * rhoi);
                     for &kk in blk.bnd_of(l) {
