@@ -1,5 +1,5 @@
 fn main() -> std::process::ExitCode {
-    limit_malloc_arenas();
+    tune_malloc();
     fluidrig::cli::run(std::env::args_os())
 }
 
@@ -9,14 +9,26 @@ fn main() -> std::process::ExitCode {
 /// speed --sizes 1000000 --steps 10`): 388-398 B per fluid particle on 2 threads
 /// against 334 on one; 336 on 2 threads with one arena, at the same speed. A
 /// `MALLOC_ARENA_MAX` in the environment is left to rule.
+///
+/// Its mmap threshold is fixed at 16 KiB: the neighbour lists are some 8,000 blocks of
+/// 4-40 KiB that grow by reallocation while a flow develops; on the heap each growth
+/// leaves a hole the other blocks are too large to reuse, so the peak memory crept up
+/// (1M-particle dam break after 0.057 s of flow: 407 B per fluid particle, with 351 at
+/// its start and 130 of it lists), while mapped blocks grow in place (mremap) and give
+/// their pages back when freed: 370 at the same point. glibc's own threshold starts at
+/// 128 KiB and rises to the largest block freed. `MALLOC_MMAP_THRESHOLD_` rules if set.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn limit_malloc_arenas() {
+fn tune_malloc() {
     if std::env::var_os("MALLOC_ARENA_MAX").is_none() {
         // SAFETY: mallopt only sets a parameter of the allocator, before any thread
         // of this process has started.
         unsafe { libc::mallopt(libc::M_ARENA_MAX, 1) };
     }
+    if std::env::var_os("MALLOC_MMAP_THRESHOLD_").is_none() {
+        // SAFETY: as above.
+        unsafe { libc::mallopt(libc::M_MMAP_THRESHOLD, 16 * 1024) };
+    }
 }
 
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn limit_malloc_arenas() {}
+fn tune_malloc() {}
