@@ -137,6 +137,21 @@ fn sort_is_stable_and_drops_marked_particles() {
     assert_eq!(order, vec![1, 0, 2]);
 }
 
+/// A copy of `world` after a list build, density and force pass on `path`, with
+/// every particle active under individual steps (so with density rates).
+fn force_pass(
+    world: &fluidrig::sph::FluidWorld,
+    path: fluidrig::sph::neighbours::SimdPath,
+) -> fluidrig::sph::FluidWorld {
+    let mut w = world.clone();
+    w.lists.path = path;
+    w.enable_individual_steps();
+    w.update_neighbours();
+    w.compute_densities();
+    w.compute_accelerations();
+    w
+}
+
 /// The 8-wide (AVX2) list build and force pass against the one-at-a-time ones, on the
 /// dam break with a floating body after 0.15 s of flow (splashes, walls and a moving
 /// body in the lists), with every particle active under individual steps so that the
@@ -146,7 +161,6 @@ fn eight_wide_and_scalar_passes_agree() {
     use fluidrig::scene::Scene;
     use fluidrig::sim::Simulation;
     use fluidrig::sph::neighbours::SimdPath;
-    use fluidrig::sph::FluidWorld;
 
     let scene = Scene::load(&common::repo_path("config/scenes/dam_break_floating_body.yaml")).expect("scene");
     let mut sim = Simulation::new(&scene).expect("sim");
@@ -155,16 +169,7 @@ fn eight_wide_and_scalar_passes_agree() {
     if !wide {
         eprintln!("NOTE: this CPU has no AVX2: both sides below take the scalar path");
     }
-    let pass = |path: SimdPath| -> FluidWorld {
-        let mut w = sim.world.clone();
-        w.lists.path = path;
-        w.enable_individual_steps();
-        w.update_neighbours();
-        w.compute_densities();
-        w.compute_accelerations();
-        w
-    };
-    let (s, v) = (pass(SimdPath::Scalar), pass(SimdPath::Auto));
+    let (s, v) = (force_pass(&sim.world, SimdPath::Scalar), force_pass(&sim.world, SimdPath::Auto));
     let n = s.fluid.len();
     assert!(n > 1000, "the scene has fluid");
     for i in 0..n {
@@ -209,12 +214,7 @@ fn density_rate_is_the_derivative_of_the_summed_density() {
     let mut sim = Simulation::new(&scene).expect("sim");
     sim.run_until(0.1, |_| {}).expect("run");
     for path in [SimdPath::Scalar, SimdPath::Auto] {
-        let mut w = sim.world.clone();
-        w.lists.path = path;
-        w.enable_individual_steps();
-        w.update_neighbours();
-        w.compute_densities();
-        w.compute_accelerations();
+        let w = force_pass(&sim.world, path);
         let drho = w.fluid.steps.as_ref().expect("steps").drho.clone();
         let dt = 1e-4f32;
         let moved = |sign: f32| {

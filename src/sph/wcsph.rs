@@ -250,16 +250,9 @@ impl FluidPairs<'_> {
 /// pressures gathered, the scalar path's operations in lanes, one sum per lane.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
+    use super::super::neighbours::avx2::hsum;
     use super::{FluidPairs, Vec3};
     use std::arch::x86_64::*;
-
-    #[inline(always)]
-    unsafe fn hsum(v: __m256) -> f32 {
-        let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
-        let s = _mm_add_ss(s, _mm_shuffle_ps::<1>(s, s));
-        _mm_cvtss_f32(s)
-    }
 
     /// [`FluidPairs::terms_scalar`] in lanes. A list's last lanes are filled with i
     /// itself, whose terms are exactly zero (grad W(0) is zero, and so is its viscosity).
