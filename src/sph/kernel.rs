@@ -43,11 +43,6 @@ impl CubicSpline {
     }
 
     /// W(0), the self contribution.
-    /// (1 / h, sigma): what a vectorised [`Self::w`] needs.
-    pub fn lane_constants(&self) -> (Real, Real) {
-        (self.inv_h, self.sigma)
-    }
-
     pub fn w_zero(&self) -> Real {
         self.sigma
     }
@@ -63,5 +58,75 @@ impl CubicSpline {
         let dwdr = if q <= 0.5 { inner } else { outer };
         let f = if r > 1e-9 * self.h { dwdr / r } else { 0.0 };
         d * f
+    }
+}
+
+/// The kernel in 8 lanes (AVX2), with the same operations in the same order as
+/// [`CubicSpline::w`] and [`CubicSpline::grad`], for the 8-wide passes.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2 {
+    use super::CubicSpline;
+    use std::arch::x86_64::*;
+
+    /// A kernel's constants, one copy per lane.
+    #[derive(Clone, Copy)]
+    pub(crate) struct KernelLanes {
+        inv_h: __m256,
+        sigma: __m256,
+        two_sigma: __m256,
+        sigma_inv_h: __m256,
+        minus_six_sigma_inv_h: __m256,
+        tiny: __m256,
+    }
+
+    impl KernelLanes {
+        /// # Safety
+        /// The CPU must have AVX.
+        #[inline(always)]
+        pub(crate) unsafe fn new(k: &CubicSpline) -> Self {
+            let set = _mm256_set1_ps;
+            KernelLanes {
+                inv_h: set(k.inv_h),
+                sigma: set(k.sigma),
+                two_sigma: set(2.0 * k.sigma),
+                sigma_inv_h: set(k.sigma * k.inv_h),
+                minus_six_sigma_inv_h: set(-6.0 * k.sigma * k.inv_h),
+                tiny: set(1e-9 * k.h),
+            }
+        }
+
+        /// W at the lanes' distances `r`.
+        ///
+        /// # Safety
+        /// The CPU must have AVX.
+        #[inline(always)]
+        pub(crate) unsafe fn w(&self, r: __m256) -> __m256 {
+            let one = _mm256_set1_ps(1.0);
+            let q = _mm256_mul_ps(r, self.inv_h);
+            let t = _mm256_max_ps(_mm256_sub_ps(one, q), _mm256_setzero_ps());
+            let six_qq = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(6.0), q), q);
+            let inner = _mm256_mul_ps(self.sigma, _mm256_add_ps(_mm256_mul_ps(six_qq, _mm256_sub_ps(q, one)), one));
+            let outer = _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(self.two_sigma, t), t), t);
+            _mm256_blendv_ps(outer, inner, _mm256_cmp_ps::<_CMP_LE_OQ>(q, _mm256_set1_ps(0.5)))
+        }
+
+        /// dW/dr / r at the lanes' distances `r` (zero at r = 0): grad W is the offset
+        /// times this.
+        ///
+        /// # Safety
+        /// The CPU must have AVX.
+        #[inline(always)]
+        pub(crate) unsafe fn grad_over_r(&self, r: __m256) -> __m256 {
+            let one = _mm256_set1_ps(1.0);
+            let q = _mm256_mul_ps(r, self.inv_h);
+            let t = _mm256_max_ps(_mm256_sub_ps(one, q), _mm256_setzero_ps());
+            let inner = _mm256_mul_ps(
+                _mm256_mul_ps(self.sigma_inv_h, q),
+                _mm256_sub_ps(_mm256_mul_ps(_mm256_set1_ps(18.0), q), _mm256_set1_ps(12.0)),
+            );
+            let outer = _mm256_mul_ps(_mm256_mul_ps(self.minus_six_sigma_inv_h, t), t);
+            let dwdr = _mm256_blendv_ps(outer, inner, _mm256_cmp_ps::<_CMP_LE_OQ>(q, _mm256_set1_ps(0.5)));
+            _mm256_and_ps(_mm256_div_ps(dwdr, r), _mm256_cmp_ps::<_CMP_GT_OQ>(r, self.tiny))
+        }
     }
 }

@@ -211,6 +211,7 @@ fn has_avx2() -> bool {
 /// written at the list's end, and the kernel sums taken in the same registers.
 #[cfg(target_arch = "x86_64")]
 pub(super) mod avx2 {
+    use super::super::kernel::avx2::KernelLanes;
     use super::{grow, Inputs, Lanes, NeighbourBlock};
     use std::arch::x86_64::*;
 
@@ -235,14 +236,6 @@ pub(super) mod avx2 {
         t
     }
 
-    /// Kernel constants in lanes (see `CubicSpline::w`, whose operations this repeats).
-    #[derive(Clone, Copy)]
-    struct Kernel {
-        inv_h: __m256,
-        sigma: __m256,
-        two_sigma: __m256,
-    }
-
     /// Appends the candidates of `start..end` in `lanes` closer than sqrt(h2) to
     /// (px, py, pz), except `skip`, to `list`; returns the lanes' sums of W (times the
     /// lanes' volumes when `weighted`) over the kept ones.
@@ -256,7 +249,7 @@ pub(super) mod avx2 {
         p: (__m256, __m256, __m256),
         h2: __m256,
         skip: i32,
-        kernel: Option<Kernel>,
+        kernel: Option<KernelLanes>,
         weighted: bool,
     ) -> __m256 {
         grow(list, end - start + 8);
@@ -285,14 +278,7 @@ pub(super) mod avx2 {
             _mm256_storeu_si256(out.add(len) as *mut __m256i, _mm256_permutevar8x32_epi32(idx, perm));
             len += m.count_ones() as usize;
             if let Some(k) = kernel {
-                let q = _mm256_mul_ps(_mm256_sqrt_ps(d2), k.inv_h);
-                let one = _mm256_set1_ps(1.0);
-                let t = _mm256_max_ps(_mm256_sub_ps(one, q), _mm256_setzero_ps());
-                let six_qq = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(6.0), q), q);
-                let inner = _mm256_mul_ps(k.sigma, _mm256_add_ps(_mm256_mul_ps(six_qq, _mm256_sub_ps(q, one)), one));
-                let outer = _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(k.two_sigma, t), t), t);
-                let near = _mm256_cmp_ps::<_CMP_LE_OQ>(q, _mm256_set1_ps(0.5));
-                let mut w = _mm256_and_ps(_mm256_blendv_ps(outer, inner, near), keep);
+                let mut w = _mm256_and_ps(k.w(_mm256_sqrt_ps(d2)), keep);
                 if weighted {
                     w = _mm256_mul_ps(w, _mm256_loadu_ps(lanes.w.as_ptr().add(j)));
                 }
@@ -324,14 +310,7 @@ pub(super) mod avx2 {
         let xi = inp.x[i];
         let p = (_mm256_set1_ps(xi.x), _mm256_set1_ps(xi.y), _mm256_set1_ps(xi.z));
         let h2 = _mm256_set1_ps(inp.h2);
-        let kernel = inp.kernel.map(|k| {
-            let (inv_h, sigma) = k.lane_constants();
-            Kernel {
-                inv_h: _mm256_set1_ps(inv_h),
-                sigma: _mm256_set1_ps(sigma),
-                two_sigma: _mm256_set1_ps(2.0 * sigma),
-            }
-        });
+        let kernel = inp.kernel.map(|k| KernelLanes::new(&k));
         let (mut sf, mut sb) = (_mm256_setzero_ps(), _mm256_setzero_ps());
         inp.grid.for_each_range(&xi, |r| {
             let s = filter(&mut blk.fluid, r.start, r.end, inp.fluid_lanes, p, h2, i as i32, kernel, false);

@@ -250,6 +250,7 @@ impl FluidPairs<'_> {
 /// pressures gathered, the scalar path's operations in lanes, one sum per lane.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
+    use super::super::kernel::avx2::KernelLanes;
     use super::super::neighbours::avx2::hsum;
     use super::{FluidPairs, Vec3};
     use std::arch::x86_64::*;
@@ -268,12 +269,9 @@ mod avx2 {
         let (xix, xiy, xiz) = (set(xi.x), set(xi.y), set(xi.z));
         let (vix, viy, viz) = (set(vi.x), set(vi.y), set(vi.z));
         let (rhoi_v, pi_v, eps, visc_c) = (set(rhoi), set(pi), set(p.eps), set(p.visc_c));
-        let (k_inv_h, k_sigma) = p.kernel.lane_constants();
-        let h = 1.0 / k_inv_h;
-        let (inv_h, sig_inv_h, tiny) = (set(k_inv_h), set(k_sigma * k_inv_h), set(1e-9 * h));
-        let (neg_six, minus_m) = (set(-6.0 * k_sigma * k_inv_h), set(-p.mass));
+        let kernel = KernelLanes::new(&p.kernel);
+        let minus_m = set(-p.mass);
         let zero = _mm256_setzero_ps();
-        let one = set(1.0);
         let (mut ax, mut ay, mut az, mut div) = (zero, zero, zero, zero);
         let mut tail = [i as u32; 8];
         let mut at = 0;
@@ -307,13 +305,7 @@ mod avx2 {
             );
             let s = _mm256_add_ps(_mm256_add_ps(pi_v, pj), visc);
             // grad W = d * dW/dr / r (CubicSpline::grad).
-            let q = _mm256_mul_ps(r, inv_h);
-            let t = _mm256_max_ps(_mm256_sub_ps(one, q), zero);
-            let inner =
-                _mm256_mul_ps(_mm256_mul_ps(sig_inv_h, q), _mm256_sub_ps(_mm256_mul_ps(set(18.0), q), set(12.0)));
-            let outer = _mm256_mul_ps(_mm256_mul_ps(neg_six, t), t);
-            let dwdr = _mm256_blendv_ps(outer, inner, _mm256_cmp_ps::<_CMP_LE_OQ>(q, set(0.5)));
-            let f = _mm256_and_ps(_mm256_div_ps(dwdr, r), _mm256_cmp_ps::<_CMP_GT_OQ>(r, tiny));
+            let f = kernel.grad_over_r(r);
             if p.div {
                 div = _mm256_add_ps(div, _mm256_mul_ps(vd, f));
             }
