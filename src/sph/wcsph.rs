@@ -116,8 +116,7 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
         Some(st) => (Some(&st.active[..]), Some(&mut st.drho[..])),
         None => (None, None),
     };
-    let ff =
-        FluidPairs { x, v, rho, p_rho2, kernel: k, mass: m, visc_c, eps, tension: prm.tension, div: drho.is_some() };
+    let ff = FluidPairs { x, v, rho, p_rho2, kernel: k, prm, visc_c, eps, div: drho.is_some() };
     let wide = w.lists.path.wide();
     let drho_chunks = block_chunks(drho, f.a.len());
     let per_block: Vec<Vec<[V64; 2]>> =
@@ -186,26 +185,16 @@ struct FluidPairs<'a> {
     rho: &'a [f32],
     p_rho2: &'a [f32],
     kernel: CubicSpline,
-    mass: f32,
+    prm: WcsphParams,
     /// nu (rho_i + rho_j) of the fluid viscosity.
     visc_c: f32,
     /// 0.01 h^2 of the viscosity's denominator.
     eps: f32,
-    tension: bool,
     /// Whether the density rate is wanted.
     div: bool,
 }
 
 impl FluidPairs<'_> {
-    #[inline(always)]
-    fn pressure(&self, p: f32) -> f32 {
-        if self.tension {
-            p
-        } else {
-            p.max(0.0)
-        }
-    }
-
     /// Particle i's pressure and viscosity acceleration from its fluid neighbours
     /// `list`, and (when wanted) sum_j m (v_i - v_j) . grad W_ij; `pi` is its
     /// p_i / rho_i^2 as the pressure term uses it. With `wide`, 8 neighbours at a time.
@@ -235,14 +224,14 @@ impl FluidPairs<'_> {
             // resting fluid, and with one division.
             let vd = (vi - v[j]).dot(&d);
             let visc = self.visc_c * (-vd).max(0.0) / ((rhoi + rho[j]) * (r2 + self.eps));
-            let s = pi + self.pressure(self.p_rho2[j]) + visc;
+            let s = pi + self.prm.fluid_pressure(self.p_rho2[j]) + visc;
             let g = self.kernel.grad(d, r);
             if self.div {
                 div += (vi - v[j]).dot(&g);
             }
-            a -= g * (self.mass * s);
+            a -= g * (self.prm.mass * s);
         }
-        (a, div * self.mass)
+        (a, div * self.prm.mass)
     }
 }
 
@@ -270,7 +259,7 @@ mod avx2 {
         let (vix, viy, viz) = (set(vi.x), set(vi.y), set(vi.z));
         let (rhoi_v, pi_v, eps, visc_c) = (set(rhoi), set(pi), set(p.eps), set(p.visc_c));
         let kernel = KernelLanes::new(&p.kernel);
-        let minus_m = set(-p.mass);
+        let minus_m = set(-p.prm.mass);
         let zero = _mm256_setzero_ps();
         let (mut ax, mut ay, mut az, mut div) = (zero, zero, zero, zero);
         let mut tail = [i as u32; 8];
@@ -295,7 +284,7 @@ mod avx2 {
             let vd = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(vx, dx), _mm256_mul_ps(vy, dy)), _mm256_mul_ps(vz, dz));
             let rhoj = _mm256_i32gather_ps::<4>(p.rho.as_ptr(), idx);
             let mut pj = _mm256_i32gather_ps::<4>(p.p_rho2.as_ptr(), idx);
-            if !p.tension {
+            if !p.prm.tension {
                 pj = _mm256_max_ps(pj, zero);
             }
             let approach = _mm256_max_ps(_mm256_sub_ps(zero, vd), zero);
@@ -314,6 +303,6 @@ mod avx2 {
             ay = _mm256_add_ps(ay, _mm256_mul_ps(dy, c));
             az = _mm256_add_ps(az, _mm256_mul_ps(dz, c));
         }
-        (Vec3::new(hsum(ax), hsum(ay), hsum(az)), hsum(div) * p.mass)
+        (Vec3::new(hsum(ax), hsum(ay), hsum(az)), hsum(div) * p.prm.mass)
     }
 }
