@@ -100,7 +100,7 @@ const FAR: f32 = 1e30;
 /// Particle positions (and, for boundary particles, volumes) as separate arrays, with
 /// [`PAD`] far-away entries after the last particle: what 8-wide loads read.
 #[derive(Debug, Default, Clone)]
-pub struct Lanes {
+struct Lanes {
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
