@@ -24,6 +24,9 @@ pub enum Phase {
     StepSize,
     Integrate,
     Rigid,
+    /// Sorting the fluid by cell (and dropping escaped particles).
+    Sort,
+    /// Activity (individual steps) and the neighbour lists with their density sums.
     Neighbours,
     Density,
     Probes,
@@ -31,11 +34,12 @@ pub enum Phase {
 
 impl Phase {
     /// All phases in order.
-    pub const ALL: [Phase; 7] = [
+    pub const ALL: [Phase; 8] = [
         Phase::Forces,
         Phase::StepSize,
         Phase::Integrate,
         Phase::Rigid,
+        Phase::Sort,
         Phase::Neighbours,
         Phase::Density,
         Phase::Probes,
@@ -47,6 +51,7 @@ impl Phase {
             Phase::StepSize => "step_size",
             Phase::Integrate => "integrate",
             Phase::Rigid => "rigid",
+            Phase::Sort => "sort",
             Phase::Neighbours => "neighbours",
             Phase::Density => "density",
             Phase::Probes => "probes",
@@ -363,8 +368,8 @@ impl Simulation {
             ));
         }
         let all_active = self.all_active;
+        pt.time(Phase::Sort, || w.sort_particles());
         pt.time(Phase::Neighbours, || {
-            w.sort_particles();
             if let Stepper::Individual(cfl) = &self.stepper {
                 let pc = cfl.per_particle(h, c);
                 w.update_activity(&|v, a| pc.dt(v, a), all_active);

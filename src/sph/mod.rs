@@ -33,6 +33,10 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 pub struct FluidParticles {
     pub x: Vec<Vec3>,
     pub v: Vec<Vec3>,
+    /// Accelerations of the step's force pass. Under global steps they are the step's
+    /// own: the sort that ends the step uses this array as its scratch (see
+    /// [`Self::permute`]), so between steps it holds no accelerations. Under individual
+    /// steps they are kept, since an inactive particle moves with its last one.
     pub a: Vec<Vec3>,
     pub rho: Vec<Real>,
     /// Pressure from the equation of state, unclamped, over density squared: p / rho^2,
@@ -95,21 +99,75 @@ impl FluidParticles {
     pub fn is_finite_at(&self, i: usize) -> bool {
         self.x[i].iter().all(|c| c.is_finite()) && self.v[i].iter().all(|c| c.is_finite()) && self.rho[i].is_finite()
     }
-    fn permute(&mut self, order: &[u32]) {
-        fn gather<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
-            *v = order.par_iter().map(|&i| v[i as usize]).collect();
+    /// Puts the particles in `order` (old indices), through kept buffers instead of a
+    /// fresh array per field: a fresh array per field and step would be mapped and
+    /// zero-filled by the kernel page by page, at 1M particles some 10,000 page faults
+    /// per step, 7 % of a 2-thread step (measured: with glibc's mmap threshold raised,
+    /// which keeps freed arrays on the heap, 0.226 against 0.242 us per particle-step).
+    /// The 3-vectors are swapped in turn with a scratch array: under global steps `a`
+    /// itself (its accelerations are spent, see its field; that saves 12 bytes per
+    /// particle at the memory peak), else `vecs`. The 4-byte and smaller values go
+    /// through `words` and are copied back.
+    fn permute(&mut self, order: &[u32], vecs: &mut Vec<Vec3>, words: &mut Vec<u32>) {
+        fn vec3s(v: &mut Vec<Vec3>, order: &[u32], scratch: &mut Vec<Vec3>) {
+            order.par_iter().map(|&i| v[i as usize]).collect_into_vec(scratch);
+            std::mem::swap(v, scratch);
         }
-        gather(&mut self.x, order);
-        gather(&mut self.v, order);
-        gather(&mut self.a, order);
-        gather(&mut self.rho, order);
-        gather(&mut self.p_rho2, order);
-        gather(&mut self.id, order);
+        fn words_of<T: Word>(v: &mut Vec<T>, order: &[u32], scratch: &mut Vec<u32>) {
+            order.par_iter().map(|&i| v[i as usize].to_word()).collect_into_vec(scratch);
+            v.truncate(order.len());
+            v.par_iter_mut().zip(scratch.par_iter()).for_each(|(v, &w)| *v = T::from_word(w));
+        }
+        if self.steps.is_some() {
+            vec3s(&mut self.x, order, vecs);
+            vec3s(&mut self.v, order, vecs);
+            vec3s(&mut self.a, order, vecs);
+        } else {
+            vec3s(&mut self.x, order, &mut self.a);
+            vec3s(&mut self.v, order, &mut self.a);
+            self.a.resize(order.len(), Vec3::zeros());
+        }
+        words_of(&mut self.rho, order, words);
+        words_of(&mut self.p_rho2, order, words);
+        words_of(&mut self.id, order, words);
         if let Some(s) = &mut self.steps {
-            gather(&mut s.age, order);
-            gather(&mut s.drho, order);
-            gather(&mut s.active, order);
+            words_of(&mut s.age, order, words);
+            words_of(&mut s.drho, order, words);
+            words_of(&mut s.active, order, words);
         }
+    }
+}
+
+/// A particle value that fits in 32 bits, for [`FluidParticles::permute`]'s buffer.
+trait Word: Copy + Send + Sync {
+    fn to_word(self) -> u32;
+    fn from_word(w: u32) -> Self;
+}
+
+impl Word for f32 {
+    fn to_word(self) -> u32 {
+        self.to_bits()
+    }
+    fn from_word(w: u32) -> f32 {
+        f32::from_bits(w)
+    }
+}
+
+impl Word for u32 {
+    fn to_word(self) -> u32 {
+        self
+    }
+    fn from_word(w: u32) -> u32 {
+        w
+    }
+}
+
+impl Word for bool {
+    fn to_word(self) -> u32 {
+        self as u32
+    }
+    fn from_word(w: u32) -> bool {
+        w != 0
     }
 }
 
@@ -137,8 +195,13 @@ pub struct FluidWorld {
     pub domain_max: Vec3,
     /// Fluid particles removed for leaving the domain.
     pub escaped: u64,
+    /// Cell keys of the fluid particles for the sort; after it, the buffer through which
+    /// [`FluidParticles::permute`] moves the 4-byte values.
     keys: Vec<u32>,
     order: Vec<u32>,
+    /// The buffer through which [`FluidParticles::permute`] moves the 3-vectors under
+    /// individual steps (empty under global steps).
+    vecs: Vec<Vec3>,
 }
 
 impl FluidWorld {
@@ -190,6 +253,7 @@ impl FluidWorld {
             escaped: 0,
             keys: Vec::new(),
             order: Vec::new(),
+            vecs: Vec::new(),
         };
         w.update_neighbours();
         w.compute_densities();
@@ -272,7 +336,7 @@ impl FluidWorld {
             (0..self.fluid.len() as u32).into_par_iter().filter(|&i| !remove(&self.fluid.x[i as usize])).collect();
         let removed = self.fluid.len() - keep.len();
         if removed > 0 {
-            self.fluid.permute(&keep);
+            self.fluid.permute(&keep, &mut self.vecs, &mut self.keys);
         }
         let n = body_moves.len();
         self.body_moves = body_moves;
@@ -304,7 +368,7 @@ impl FluidWorld {
             .collect_into_vec(&mut self.keys);
         self.grid.sort(&self.keys, &mut self.order);
         self.escaped += (self.fluid.len() - self.order.len()) as u64;
-        self.fluid.permute(&self.order);
+        self.fluid.permute(&self.order, &mut self.vecs, &mut self.keys);
     }
 
     /// Re-sorts the boundary after the coupling moved bodies' particles in
