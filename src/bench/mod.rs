@@ -43,6 +43,10 @@ pub struct SpeedRow {
     /// both see the same states and the same spells of a busy machine).
     #[serde(default)]
     pub paired_speedup: Option<f64>,
+    /// The same per phase: one-thread time per step over this row's, from the
+    /// alternating blocks (which phase keeps the threads from scaling).
+    #[serde(default)]
+    pub paired_phase_speedup: Vec<(String, f64)>,
 }
 
 /// Steps that carry the dam break to the timed state quickly: the paper's CFL rule
@@ -123,7 +127,7 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
         step(&mut sim, &pool)?;
     }
     let (mut times, mut single_times) = (Vec::with_capacity(steps), Vec::new());
-    let mut phases = PhaseTimes::default();
+    let (mut phases, mut single_phases) = (PhaseTimes::default(), PhaseTimes::default());
     const BLOCK: usize = 5;
     while times.len() < steps {
         sim.phase_times = Default::default();
@@ -132,9 +136,11 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
         }
         phases.add(&sim.phase_times);
         if paired && threads > 1 {
+            sim.phase_times = Default::default();
             for _ in 0..BLOCK {
                 single_times.push(step(&mut sim, &single)?);
             }
+            single_phases.add(&sim.phase_times);
         }
     }
     let n = sim.world.fluid.len();
@@ -158,6 +164,18 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
             .collect(),
         flow_s,
         paired_speedup: (!single_times.is_empty()).then(|| median(&mut single_times) / median_step),
+        paired_phase_speedup: if single_times.is_empty() {
+            Vec::new()
+        } else {
+            Phase::ALL
+                .iter()
+                .filter(|p| phases.0[**p as usize] > 0.0)
+                .map(|p| {
+                    let per_step = |t: &PhaseTimes, n: usize| t.0[*p as usize] / n as f64;
+                    (p.name().to_string(), per_step(&single_phases, single_times.len()) / per_step(&phases, steps))
+                })
+                .collect()
+        },
     })
 }
 
