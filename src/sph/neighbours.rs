@@ -111,7 +111,9 @@ impl Lanes {
     fn fill(&mut self, p: &[Vec3], w: &[f32]) {
         for (axis, out) in [&mut self.x, &mut self.y, &mut self.z].into_iter().enumerate() {
             out.clear();
-            out.extend(p.iter().map(|v| v[axis]));
+            // Room for the padding first, so that adding it does not reallocate.
+            out.reserve(p.len() + PAD);
+            p.par_iter().map(|v| v[axis]).collect_into_vec(out);
             out.extend([FAR; PAD]);
         }
         self.w.clear();
