@@ -62,11 +62,23 @@ impl CubicSpline {
 }
 
 /// The kernel in 8 lanes (AVX2), with the same operations in the same order as
-/// [`CubicSpline::w`] and [`CubicSpline::grad`], for the 8-wide passes.
+/// [`CubicSpline::w`] and [`CubicSpline::grad`], and the lane sum, for the 8-wide passes.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2 {
     use super::CubicSpline;
     use std::arch::x86_64::*;
+
+    /// The sum of a register's 8 lanes.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[inline(always)]
+    pub(crate) unsafe fn hsum(v: __m256) -> f32 {
+        let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+        let s = _mm_add_ss(s, _mm_shuffle_ps::<1>(s, s));
+        _mm_cvtss_f32(s)
+    }
 
     /// A kernel's constants, one copy per lane.
     #[derive(Clone, Copy)]

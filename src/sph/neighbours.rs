@@ -212,8 +212,8 @@ fn has_avx2() -> bool {
 /// indices packed to the front of the 8 lanes with a table of permutations and
 /// written at the list's end, and the kernel sums taken in the same registers.
 #[cfg(target_arch = "x86_64")]
-pub(super) mod avx2 {
-    use super::super::kernel::avx2::KernelLanes;
+mod avx2 {
+    use super::super::kernel::avx2::{hsum, KernelLanes};
     use super::{grow, Inputs, Lanes, NeighbourBlock};
     use std::arch::x86_64::*;
 
@@ -291,15 +291,6 @@ pub(super) mod avx2 {
         // SAFETY: every entry up to len was written by the stores above.
         list.set_len(len);
         acc
-    }
-
-    /// The sum of a register's 8 lanes.
-    #[inline(always)]
-    pub(in crate::sph) unsafe fn hsum(v: __m256) -> f32 {
-        let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
-        let s = _mm_add_ss(s, _mm_shuffle_ps::<1>(s, s));
-        _mm_cvtss_f32(s)
     }
 
     /// [`Inputs::particle_scalar`], 8 candidates at a time.

@@ -239,8 +239,7 @@ impl FluidPairs<'_> {
 /// pressures gathered, the scalar path's operations in lanes, one sum per lane.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::super::kernel::avx2::KernelLanes;
-    use super::super::neighbours::avx2::hsum;
+    use super::super::kernel::avx2::{hsum, KernelLanes};
     use super::{FluidPairs, Vec3};
     use std::arch::x86_64::*;
 
