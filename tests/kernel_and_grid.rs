@@ -137,6 +137,77 @@ fn sort_is_stable_and_drops_marked_particles() {
     assert_eq!(order, vec![1, 0, 2]);
 }
 
+/// `Grid::resort` (the fluid's sort from step to step: only the particles that changed
+/// cell are sorted and merged in) gives the order and cell starts of a full sort, over
+/// steps of small moves (a few per cent of the particles change cell), long jumps,
+/// particles dropped, a step where nothing changes cell (reported, order untouched),
+/// keys out of the order the last resort gave (swapped pairs), and a step that moves
+/// most particles (the full sort it falls back to).
+#[test]
+fn resort_gives_the_full_sorts_order_and_cells() {
+    let (lo, hi, h) = (Vec3::zeros(), Vec3::new(1.0, 0.5, 0.7), 0.1f32);
+    let mut rng = SplitMix64::new(7);
+    let mut r = move || rng.next_f64() as f32;
+    let mut x: Vec<Vec3> = (0..20_000).map(|_| Vec3::new(r(), 0.5 * r(), 0.7 * r())).collect();
+    let mut grid = Grid::new(lo, hi, h, 2);
+    let mut order = Vec::new();
+    let keys_of = |grid: &Grid, x: &[Vec3], drop: &dyn Fn(usize) -> bool| -> Vec<u32> {
+        x.iter().enumerate().map(|(i, p)| if drop(i) { DROP } else { grid.cell_of(p) }).collect()
+    };
+    let mut last_keys: Vec<u32> = Vec::new();
+    let mut fractions = Vec::new();
+    for step in 0..12 {
+        match step {
+            0 | 6 => {}
+            // Keys out of the last order: pairs of particles far apart swapped.
+            9 => {
+                let n = x.len();
+                for k in 0..100 {
+                    x.swap(k * 97 % n, (k * 7919 + n / 2) % n);
+                }
+            }
+            // Most particles leave their cell.
+            11 => x.iter_mut().for_each(|p| p.x = (p.x + 0.37) % 1.0),
+            _ => {
+                for p in x.iter_mut() {
+                    // A move of up to 0.05 cells per axis, and one particle in 500 jumps anywhere.
+                    *p += Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5) * (0.1 * 0.05);
+                    if r() < 0.002 {
+                        *p = Vec3::new(r(), 0.5 * r(), 0.7 * r());
+                    }
+                }
+            }
+        }
+        // Every 4th step drops a few particles.
+        let drop = |i: usize| step % 4 == 3 && i % 1000 == 17;
+        let keys = keys_of(&grid, &x, &drop);
+        if last_keys.len() == keys.len() {
+            let changed = keys.iter().zip(&last_keys).filter(|(a, b)| a != b).count();
+            fractions.push(changed as f64 / keys.len() as f64);
+        }
+        let mut full = Grid::new(lo, hi, h, 2);
+        let mut expect = Vec::new();
+        full.sort(&keys, &mut expect);
+        let moved = grid.resort(&keys, &mut order);
+        if step == 6 {
+            assert!(!moved, "no particle changed cell, so the order is the identity");
+            assert_eq!(expect, (0..x.len() as u32).collect::<Vec<_>>());
+        } else {
+            assert!(moved, "step {step}: particles changed cell");
+            assert_eq!(order, expect, "step {step}: the order of the full sort");
+        }
+        assert_eq!(grid.cell_starts(), full.cell_starts(), "step {step}: the cell starts of the full sort");
+        x = expect.iter().map(|&i| x[i as usize]).collect();
+        last_keys = expect.iter().map(|&i| keys[i as usize]).collect();
+    }
+    // The steps of small moves took the merge (under a quarter of the particles
+    // changed cell), the last one the full sort.
+    let small: Vec<f64> = fractions[..fractions.len() - 1].to_vec();
+    assert!(small.iter().all(|&f| f < 0.25), "changed fractions {fractions:?}");
+    assert!(small.iter().filter(|&&f| f > 0.01).count() >= 6, "moves large enough to test something: {fractions:?}");
+    assert!(fractions[fractions.len() - 1] > 0.25, "the last step moved most particles: {fractions:?}");
+}
+
 /// A copy of `world` after a list build, density and force pass on `path`, with
 /// every particle active under individual steps (so with density rates).
 fn force_pass(

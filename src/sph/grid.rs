@@ -24,7 +24,19 @@ pub struct Grid {
     dims: [usize; 3],
     /// `cell_start[c]..cell_start[c + 1]` are the sorted particles of cell c.
     cell_start: Vec<u32>,
+    /// The cell key of each particle in the order [`Self::resort`] last gave (sorted):
+    /// the particles whose key is still the one at their place need no sorting.
+    sorted_keys: Vec<u32>,
 }
+
+/// A (cell key, index) pair as one number, so that pairs compare by key, then index.
+#[inline(always)]
+fn pair(key: u32, i: usize) -> u64 {
+    ((key as u64) << 32) | i as u64
+}
+
+/// Particles per chunk of the parallel passes of the sorts.
+const CHUNK: usize = 4096;
 
 impl Grid {
     /// A grid covering `min..max` for neighbours closer than `h`, with cubic cells of
@@ -37,12 +49,17 @@ impl Grid {
             dims[a] = (((max[a] - min[a]) / cell).ceil() as usize).max(1);
         }
         let n = dims[0] * dims[1] * dims[2];
-        Grid { origin: min, inv_cell: 1.0 / cell, reach, dims, cell_start: vec![0; n + 1] }
+        Grid { origin: min, inv_cell: 1.0 / cell, reach, dims, cell_start: vec![0; n + 1], sorted_keys: Vec::new() }
     }
 
     /// Number of cells along each axis.
     pub fn dims(&self) -> [usize; 3] {
         self.dims
+    }
+
+    /// `cell_starts()[c]..cell_starts()[c + 1]` are the sorted particles of cell c.
+    pub fn cell_starts(&self) -> &[u32] {
+        &self.cell_start
     }
 
     /// Cell coordinates of `p`, clamped to the grid (NaN goes to cell 0).
@@ -78,29 +95,148 @@ impl Grid {
     /// ranges of the sorted particles.
     ///
     /// In parallel: a merge sort of (key, index) pairs, which is near linear on keys
-    /// that are nearly sorted already (particles move little between two sorts), then
-    /// each block of cells finds its starts from the sorted keys. A counting sort
-    /// would pass serially over every cell of the grid three times, and the grid has
-    /// about ten cells per fluid particle (measured: the serial sort was the largest
-    /// part of a step that one thread ran while the other waited).
+    /// that are nearly sorted already, then the cell starts from the sorted keys. A
+    /// counting sort would pass serially over every cell of the grid three times, and
+    /// the grid has about ten cells per fluid particle (measured: the serial sort was
+    /// the largest part of a step that one thread ran while the other waited).
     pub fn sort(&mut self, keys: &[u32], order: &mut Vec<u32>) {
-        let mut pairs: Vec<u64> = keys.par_iter().enumerate().map(|(i, &k)| ((k as u64) << 32) | i as u64).collect();
+        let pairs = Self::sorted_pairs(keys);
+        pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
+        let cells = 0..self.cell_start.len();
+        Self::set_starts(&mut self.cell_start, cells, &pairs, |&p| (p >> 32) as usize);
+    }
+
+    /// The (key, index) pairs of `keys` in sorted order, dropped ones left out.
+    fn sorted_pairs(keys: &[u32]) -> Vec<u64> {
+        let mut pairs: Vec<u64> = keys.par_iter().enumerate().map(|(i, &k)| pair(k, i)).collect();
         pairs.par_sort();
-        let cell = |pair: u64| (pair >> 32) as usize;
-        let kept = pairs.partition_point(|&q| cell(q) != DROP as usize);
+        let kept = pairs.partition_point(|&q| (q >> 32) as u32 != DROP);
         pairs.truncate(kept);
-        const CELLS: usize = 16 * 1024;
-        self.cell_start.par_chunks_mut(CELLS).enumerate().for_each(|(b, starts)| {
-            let c0 = b * CELLS;
-            let mut p = pairs.partition_point(|&q| cell(q) < c0);
-            for (c, s) in (c0..).zip(starts.iter_mut()) {
-                while p < kept && cell(pairs[p]) < c {
-                    p += 1;
+        pairs
+    }
+
+    /// [`Self::sort`] for particles whose `keys` are in the order this method last gave
+    /// (the fluid, sorted every step): the same `order`, found faster. Between two
+    /// steps most particles keep their cell, and those that keep the key they were
+    /// sorted by are still in order; only the others (the movers) are sorted, then
+    /// merged into them by (key, index), which is the order a full sort gives; and only
+    /// the cell starts between the lowest and the highest cell a mover left or entered
+    /// change. Any sorted `sorted_keys` of the same length gives the right order (a
+    /// wrong one only makes more movers); another length, or more movers than a
+    /// quarter of the particles, takes the full sort. Returns false when no particle
+    /// moved: the order is the identity, and `order` is left as it was.
+    pub fn resort(&mut self, keys: &[u32], order: &mut Vec<u32>) -> bool {
+        let n = keys.len();
+        // Per chunk: its movers' (new key, index) pairs, and the lowest and highest
+        // cell they left or entered.
+        let moved: Option<Vec<(Vec<u64>, u32, u32)>> = (self.sorted_keys.len() == n).then(|| {
+            keys.par_chunks(CHUNK)
+                .zip(self.sorted_keys.par_chunks(CHUNK))
+                .enumerate()
+                .map(|(c, (k, s))| {
+                    let (mut movers, mut lo, mut hi) = (Vec::new(), u32::MAX, 0);
+                    for (j, (&k, &s)) in k.iter().zip(s).enumerate().filter(|(_, (k, s))| k != s) {
+                        movers.push(pair(k, c * CHUNK + j));
+                        (lo, hi) = (lo.min(k.min(s)), hi.max(k.max(s)));
+                    }
+                    (movers, lo, hi)
+                })
+                .collect()
+        });
+        let Some(moved) = moved.filter(|m| m.iter().map(|m| m.0.len()).sum::<usize>() <= n / 4) else {
+            let pairs = Self::sorted_pairs(keys);
+            pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
+            pairs.par_iter().map(|&p| (p >> 32) as u32).collect_into_vec(&mut self.sorted_keys);
+            let cells = 0..self.cell_start.len();
+            Self::set_starts(&mut self.cell_start, cells, &pairs, |&p| (p >> 32) as usize);
+            return true;
+        };
+        let lo = moved.iter().map(|m| m.1).min().unwrap_or(u32::MAX);
+        let hi = moved.iter().map(|m| m.2).max().unwrap_or(0);
+        if lo > hi {
+            return false;
+        }
+        let mut movers: Vec<u64> = moved.iter().flat_map(|m| &m.0).copied().collect();
+        movers.par_sort_unstable();
+        // Chunk c's particles that stay (the stayers) are, with the movers between
+        // bound(c) and bound(c + 1), the chunk's stretch of the merged order: a stayer
+        // j of chunk c (from index a) has j >= a and key sorted_keys[j] >=
+        // sorted_keys[a], those of earlier chunks j < a and a key <= sorted_keys[a], so
+        // the pair (sorted_keys[a], a) parts them (no mover has that pair: its key is not
+        // the one at its place).
+        let s_keys = &self.sorted_keys;
+        let bound = |c: usize| if c == 0 { 0 } else { pair(s_keys[c * CHUNK], c * CHUNK) };
+        let chunks = n.div_ceil(CHUNK);
+        let mut parts = Vec::with_capacity(chunks);
+        order.resize(n, 0);
+        let mut rest = &mut order[..];
+        let mut first = 0;
+        for (c, m) in moved.iter().enumerate() {
+            let a = c * CHUNK;
+            let last = if c + 1 == chunks { movers.len() } else { movers.partition_point(|&q| q < bound(c + 1)) };
+            let stayers = (a + CHUNK).min(n) - a - m.0.len();
+            let (out, r) = rest.split_at_mut(stayers + last - first);
+            parts.push((a, &movers[first..last], out));
+            rest = r;
+            first = last;
+        }
+        parts.into_par_iter().for_each(|(a, movers, out)| {
+            let b = (a + CHUNK).min(n);
+            let (mut j, mut m) = (a, movers.iter().peekable());
+            for o in out.iter_mut() {
+                while j < b && keys[j] != s_keys[j] {
+                    j += 1;
                 }
-                *s = p as u32;
+                *o = match m.peek() {
+                    Some(&&q) if j == b || q < pair(keys[j], j) => {
+                        m.next();
+                        q as u32
+                    }
+                    _ => {
+                        j += 1;
+                        (j - 1) as u32
+                    }
+                };
             }
         });
-        pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
+        self.sorted_keys.par_iter_mut().zip(order.par_iter()).for_each(|(s, &i)| *s = keys[i as usize]);
+        let kept = self.sorted_keys.partition_point(|&k| k != DROP);
+        self.sorted_keys.truncate(kept);
+        order.truncate(kept);
+        // cell_start[c] counts the particles below cell c: a mover from cell k to k'
+        // changes it for c in min(k, k') + 1 ..= max(k, k') only (a dropped one, gone
+        // to DROP, for every cell above the one it left).
+        let cells = lo as usize + 1..(hi as usize).min(self.cell_start.len() - 1) + 1;
+        Self::set_starts(&mut self.cell_start, cells, &self.sorted_keys, |&k| k as usize);
+        true
+    }
+
+    /// Sets `cell_start[c]`, for c in `cells`, to the number of the `sorted` particles
+    /// whose cell (`key`, ascending) is below c. In parallel over blocks of cells (the
+    /// grid has tens of cells per fluid particle, most of them empty, so blocks of
+    /// particles would leave the empty ones above the fluid to one thread); a block
+    /// writes its cells as runs.
+    fn set_starts<T: Sync>(
+        cell_start: &mut [u32],
+        cells: Range<usize>,
+        sorted: &[T],
+        key: impl Fn(&T) -> usize + Sync,
+    ) {
+        const CELLS: usize = 16 * 1024;
+        cell_start[cells.clone()].par_chunks_mut(CELLS).enumerate().for_each(|(b, starts)| {
+            let c0 = cells.start + b * CELLS;
+            let first = |c: usize| sorted.partition_point(|t| key(t) < c);
+            let (p0, p1) = (first(c0), first(c0 + starts.len()));
+            let mut next = c0;
+            for (i, t) in (p0..p1).zip(&sorted[p0..p1]) {
+                let k = key(t);
+                if k >= next {
+                    starts[next - c0..=k - c0].fill(i as u32);
+                    next = k + 1;
+                }
+            }
+            starts[next - c0..].fill(p1 as u32);
+        });
     }
 
     /// Calls `f` with each contiguous range of sorted particles in the cells within

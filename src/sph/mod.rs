@@ -366,9 +366,10 @@ impl FluidWorld {
                 }
             })
             .collect_into_vec(&mut self.keys);
-        self.grid.sort(&self.keys, &mut self.order);
-        self.escaped += (self.fluid.len() - self.order.len()) as u64;
-        self.fluid.permute(&self.order, &mut self.vecs, &mut self.keys);
+        if self.grid.resort(&self.keys, &mut self.order) {
+            self.escaped += (self.fluid.len() - self.order.len()) as u64;
+            self.fluid.permute(&self.order, &mut self.vecs, &mut self.keys);
+        }
     }
 
     /// Re-sorts the boundary after the coupling moved bodies' particles in
