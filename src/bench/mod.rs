@@ -29,6 +29,10 @@ pub struct SpeedRow {
     /// machine's hiccups); `mean_us_per_particle_step` from the total.
     pub us_per_particle_step: f64,
     pub mean_us_per_particle_step: f64,
+    /// From the fastest step: a busy machine only ever adds time to a step, so the
+    /// fastest is the closest to what a quiet one gives.
+    #[serde(default)]
+    pub best_us_per_particle_step: f64,
     pub ms_per_step: f64,
     /// Peak resident memory of the row's process, per fluid particle.
     pub peak_rss_bytes_per_particle: Option<f64>,
@@ -47,6 +51,10 @@ pub struct SpeedRow {
     /// alternating blocks (which phase keeps the threads from scaling).
     #[serde(default)]
     pub paired_phase_speedup: Vec<(String, f64)>,
+    /// The fastest one-thread step over the fastest step of this row, from the same
+    /// alternating blocks.
+    #[serde(default)]
+    pub paired_best_speedup: Option<f64>,
 }
 
 /// Steps that carry the dam break to the timed state quickly: the paper's CFL rule
@@ -145,6 +153,8 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
     }
     let n = sim.world.fluid.len();
     let total: f64 = times.iter().sum();
+    let best = |t: &[f64]| t.iter().copied().fold(f64::INFINITY, f64::min);
+    let best_step = best(&times);
     let median_step = median(&mut times);
     let phase_total = phases.total().max(1e-12);
     Ok(SpeedRow {
@@ -156,6 +166,7 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
         mean_fluid_neighbours: sim.world.lists.fluid_pairs() as f64 / n.max(1) as f64,
         us_per_particle_step: median_step * 1e6 / n as f64,
         mean_us_per_particle_step: total * 1e6 / (steps as f64 * n as f64),
+        best_us_per_particle_step: best_step * 1e6 / n as f64,
         ms_per_step: median_step * 1e3,
         peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / n as f64),
         phase_percent: Phase::ALL
@@ -163,6 +174,7 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
             .map(|p| (p.name().to_string(), 100.0 * phases.0[*p as usize] / phase_total))
             .collect(),
         flow_s,
+        paired_best_speedup: (!single_times.is_empty()).then(|| best(&single_times) / best_step),
         paired_speedup: (!single_times.is_empty()).then(|| median(&mut single_times) / median_step),
         paired_phase_speedup: if single_times.is_empty() {
             Vec::new()
@@ -211,24 +223,37 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
         "dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {steps} timed steps per row, {state}"
     );
     println!("speedup: over the 1-thread row; paired: over 1-thread steps timed in the same process, alternating");
+    println!("us/p-step and paired from the median steps; best: from the fastest steps (a busy machine only adds time)");
     println!(
-        "{:>9} {:>9} {:>10} {:>7} {:>7} {:>9} {:>10} {:>9} {:>7} {:>8}  phases (% of step)",
-        "fluid", "boundary", "radius_m", "threads", "neigh", "ms/step", "us/p-step", "speedup", "paired", "B/part"
+        "{:>9} {:>9} {:>10} {:>7} {:>7} {:>9} {:>10} {:>8} {:>9} {:>7} {:>7} {:>8}  phases (% of step)",
+        "fluid",
+        "boundary",
+        "radius_m",
+        "threads",
+        "neigh",
+        "ms/step",
+        "us/p-step",
+        "best us",
+        "speedup",
+        "paired",
+        "best",
+        "B/part"
     );
     for &target in &sizes {
         for &nt in threads {
             let mut row = run_row(target, nt, false)?;
             if nt > 1 && threads.contains(&1) {
-                row.paired_speedup = run_row(target, nt, true)?.paired_speedup;
+                let paired = run_row(target, nt, true)?;
+                (row.paired_speedup, row.paired_best_speedup) = (paired.paired_speedup, paired.paired_best_speedup);
             }
             let one = rows.iter().find(|r| r.fluid_particles == row.fluid_particles && r.threads == 1);
             let speedup =
                 one.map_or("-".to_string(), |o| format!("{:.2}x", o.us_per_particle_step / row.us_per_particle_step));
             let phases: Vec<String> =
                 row.phase_percent.iter().filter(|(_, v)| *v >= 0.5).map(|(k, v)| format!("{k} {v:.0}")).collect();
-            let paired = row.paired_speedup.map_or("-".to_string(), |s| format!("{s:.2}x"));
+            let times = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{s:.2}x"));
             println!(
-                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>9} {:>7} {:>8.0}  {}",
+                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>8.3} {:>9} {:>7} {:>7} {:>8.0}  {}",
                 row.fluid_particles,
                 row.boundary_particles,
                 row.particle_radius_m,
@@ -236,8 +261,10 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
                 row.mean_fluid_neighbours,
                 row.ms_per_step,
                 row.us_per_particle_step,
+                row.best_us_per_particle_step,
                 speedup,
-                paired,
+                times(row.paired_speedup),
+                times(row.paired_best_speedup),
                 row.peak_rss_bytes_per_particle.unwrap_or(f64::NAN),
                 phases.join(", ")
             );
