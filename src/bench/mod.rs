@@ -223,7 +223,9 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
         "dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {steps} timed steps per row, {state}"
     );
     println!("speedup: over the 1-thread row; paired: over 1-thread steps timed in the same process, alternating");
-    println!("us/p-step and paired from the median steps; best: from the fastest steps (a busy machine only adds time)");
+    println!(
+        "us/p-step and paired from the median steps; best: from the fastest steps (a busy machine only adds time)"
+    );
     println!(
         "{:>9} {:>9} {:>10} {:>7} {:>7} {:>9} {:>10} {:>8} {:>9} {:>7} {:>7} {:>8}  phases (% of step)",
         "fluid",

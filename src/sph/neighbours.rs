@@ -363,34 +363,37 @@ impl NeighbourLists {
             bnd_lanes: &self.bnd_lanes,
         };
         let rho_chunks = block_chunks(density.map(|d| d.rho), x.len());
-        self.blocks.par_iter_mut().zip(rho_chunks.into_par_iter()).enumerate().for_each(|(b, (blk, mut rho))| {
-            let start = b * BLOCK;
-            let end = (start + BLOCK).min(x.len());
-            for list in [&mut blk.fluid, &mut blk.bnd] {
-                // A block whose particles now have far fewer neighbours gives memory back.
-                if list.capacity() > 2 * list.len() + 4 * HEADROOM {
-                    *list = Vec::with_capacity(list.len() + list.len() / 8 + HEADROOM);
+        // One block per task (see `compute_accelerations` for why).
+        self.blocks.par_iter_mut().zip(rho_chunks.into_par_iter()).enumerate().with_max_len(1).for_each(
+            |(b, (blk, mut rho))| {
+                let start = b * BLOCK;
+                let end = (start + BLOCK).min(x.len());
+                for list in [&mut blk.fluid, &mut blk.bnd] {
+                    // A block whose particles now have far fewer neighbours gives memory back.
+                    if list.capacity() > 2 * list.len() + 4 * HEADROOM {
+                        *list = Vec::with_capacity(list.len() + list.len() / 8 + HEADROOM);
+                    }
+                    list.clear();
                 }
-                list.clear();
-            }
-            blk.fluid_off.clear();
-            blk.bnd_off.clear();
-            blk.fluid_off.push(0);
-            blk.bnd_off.push(0);
-            for i in start..end {
-                if active.is_some_and(|a| !a[i]) {
+                blk.fluid_off.clear();
+                blk.bnd_off.clear();
+                blk.fluid_off.push(0);
+                blk.bnd_off.push(0);
+                for i in start..end {
+                    if active.is_some_and(|a| !a[i]) {
+                        blk.fluid_off.push(blk.fluid.len() as u32);
+                        blk.bnd_off.push(blk.bnd.len() as u32);
+                        continue;
+                    }
+                    let (sf, sb) = inp.particle(blk, i, wide);
                     blk.fluid_off.push(blk.fluid.len() as u32);
                     blk.bnd_off.push(blk.bnd.len() as u32);
-                    continue;
+                    if let (Some(k), Some(rho)) = (&kernel, rho.as_deref_mut()) {
+                        rho[i - start] = mass * k.w_zero() + mass * sf + sb;
+                    }
                 }
-                let (sf, sb) = inp.particle(blk, i, wide);
-                blk.fluid_off.push(blk.fluid.len() as u32);
-                blk.bnd_off.push(blk.bnd.len() as u32);
-                if let (Some(k), Some(rho)) = (&kernel, rho.as_deref_mut()) {
-                    rho[i - start] = mass * k.w_zero() + mass * sf + sb;
-                }
-            }
-        });
+            },
+        );
     }
 
     /// Fluid neighbours of particle `i`.

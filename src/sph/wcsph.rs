@@ -124,6 +124,11 @@ pub fn compute_accelerations(w: &mut FluidWorld) {
             .zip(w.lists.blocks.par_iter())
             .zip(drho_chunks.into_par_iter())
             .enumerate()
+            // One block per task: blocks differ in cost (walls, free surface), and
+            // rayon's default split stops at pieces of an eighth to a quarter of the
+            // blocks, which a thread runs to the end while the other may have nothing
+            // left. A block is tens of microseconds; a task costs about one.
+            .with_max_len(1)
             .map(|(b, ((acc, blk), mut drho))| {
                 let mut forces = vec![[V64::zeros(); 2]; nb];
                 for l in 0..acc.len() {
