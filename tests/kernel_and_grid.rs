@@ -208,6 +208,56 @@ fn resort_gives_the_full_sorts_order_and_cells() {
     assert!(fractions[fractions.len() - 1] > 0.25, "the last step moved most particles: {fractions:?}");
 }
 
+/// The boundary's re-sort from its last order (while bodies move): after a body's
+/// particles are carried across many cells step by step, the sorted set holds every
+/// source particle once with its own position, velocity, volume and body, in cell
+/// order, and each cell's range holds exactly the particles in that cell.
+#[test]
+fn boundary_resort_keeps_every_particle_in_its_cell() {
+    use fluidrig::sph::boundary_akinci2012::{BoundaryParticles, BoundarySource, STATIC};
+    let (lo, hi, h) = (Vec3::zeros(), Vec3::new(1.0, 0.5, 0.7), 0.1f32);
+    let mut rng = SplitMix64::new(11);
+    let mut r = move || rng.next_f64() as f32;
+    let mut src = BoundarySource::default();
+    let wall: Vec<Vec3> = (0..3000).map(|_| Vec3::new(r(), 0.5 * r(), 0.0)).collect();
+    src.push(&wall, &vec![1.0; wall.len()], STATIC);
+    let body: Vec<Vec3> = (0..800).map(|_| Vec3::new(0.1 + 0.1 * r(), 0.1 + 0.1 * r(), 0.1 + 0.1 * r())).collect();
+    let psi: Vec<f32> = (0..body.len()).map(|i| 2.0 + i as f32).collect();
+    let moving = src.push(&body, &psi, 0);
+    let mut sorted = BoundaryParticles::sorted(&src, Grid::new(lo, hi, h, 1));
+    for step in 0..40 {
+        // The body drifts 0.15 and 0.12 cells a step along x and z, and spins a little.
+        let shift = Vec3::new(0.015, 0.0, 0.012);
+        for i in moving.clone() {
+            let p = src.x[i];
+            src.x[i] = p + shift + Vec3::new(-(p.y - 0.15), p.x - 0.15, 0.0) * 0.02;
+            src.v[i] = Vec3::new(step as f32, i as f32, 0.0);
+        }
+        sorted.resort(&src);
+        let grid = &sorted.grid;
+        let mut seen = vec![false; src.x.len()];
+        for (k, p) in sorted.x.iter().enumerate() {
+            // Volumes identify the body's particles; walls are matched by position.
+            let i = if sorted.body[k] == STATIC {
+                (0..wall.len()).find(|&i| src.x[i] == *p).expect("a wall particle of the source")
+            } else {
+                moving.start + (sorted.psi[k] - 2.0) as usize
+            };
+            assert!(!seen[i], "step {step}: particle {i} twice");
+            seen[i] = true;
+            assert_eq!((src.x[i], src.v[i], src.psi[i], src.body[i]), (*p, sorted.v[k], sorted.psi[k], sorted.body[k]));
+        }
+        assert!(seen.iter().all(|&s| s), "step {step}: every source particle is in the sorted set");
+        let starts = grid.cell_starts();
+        for c in 0..starts.len() - 1 {
+            for k in starts[c] as usize..starts[c + 1] as usize {
+                assert_eq!(grid.cell_of(&sorted.x[k]) as usize, c, "step {step}: particle {k} in cell {c}'s range");
+            }
+        }
+        assert_eq!(starts[starts.len() - 1] as usize, src.x.len());
+    }
+}
+
 /// A copy of `world` after a list build, density and force pass on `path`, with
 /// every particle active under individual steps (so with density rates).
 fn force_pass(

@@ -86,30 +86,64 @@ pub struct BoundaryParticles {
     pub body: Vec<u32>,
     /// The grid the particles are sorted into.
     pub grid: Grid,
+    /// The source index of each sorted particle, and scratch for the next re-sort
+    /// (kept while bodies move, see [`Self::release_resort_state`]).
+    order: Vec<u32>,
+    keys: Vec<u32>,
+    moves: Vec<u32>,
 }
 
 impl BoundaryParticles {
     /// `src` sorted into `grid`.
     pub fn sorted(src: &BoundarySource, grid: Grid) -> Self {
-        let mut b = BoundaryParticles { x: Vec::new(), v: Vec::new(), psi: Vec::new(), body: Vec::new(), grid };
+        let mut b = BoundaryParticles {
+            x: Vec::new(),
+            v: Vec::new(),
+            psi: Vec::new(),
+            body: Vec::new(),
+            grid,
+            order: Vec::new(),
+            keys: Vec::new(),
+            moves: Vec::new(),
+        };
         b.resort(src);
         b
     }
 
     /// Sorts `src` again into the same grid, reusing this set's storage (once a step
-    /// while bodies move).
+    /// while bodies move). From the last sort's order: only the particles that changed
+    /// cell, a moving body's few, are sorted again ([`Grid::resort`]), so the static
+    /// walls cost one pass, not a sort. Within a cell the particles keep the order they
+    /// had (the source order at the first sort, or after the set changed size).
     pub fn resort(&mut self, src: &BoundarySource) {
-        let keys: Vec<u32> = src.x.iter().map(|p| self.grid.cell_of(p)).collect();
-        let mut order = Vec::new();
-        self.grid.sort(&keys, &mut order);
-        fn gather<T: Copy>(dst: &mut Vec<T>, from: &[T], order: &[u32]) {
-            dst.clear();
-            dst.extend(order.iter().map(|&i| from[i as usize]));
+        let n = src.x.len();
+        if self.order.len() != n {
+            self.order.clear();
+            self.order.extend(0..n as u32);
         }
-        gather(&mut self.x, &src.x, &order);
-        gather(&mut self.v, &src.v, &order);
-        gather(&mut self.psi, &src.psi, &order);
-        gather(&mut self.body, &src.body, &order);
+        let grid = &self.grid;
+        self.order.par_iter().map(|&i| grid.cell_of(&src.x[i as usize])).collect_into_vec(&mut self.keys);
+        if self.grid.resort(&self.keys, &mut self.moves) {
+            let order = &self.order;
+            self.moves.par_iter().map(|&j| order[j as usize]).collect_into_vec(&mut self.keys);
+            std::mem::swap(&mut self.order, &mut self.keys);
+            fn gather<T: Copy + Send + Sync>(dst: &mut Vec<T>, from: &[T], order: &[u32]) {
+                order.par_iter().map(|&i| from[i as usize]).collect_into_vec(dst);
+            }
+            gather(&mut self.psi, &src.psi, &self.order);
+            gather(&mut self.body, &src.body, &self.order);
+        }
+        let (order, x, v) = (&self.order, &src.x, &src.v);
+        order.par_iter().map(|&i| x[i as usize]).collect_into_vec(&mut self.x);
+        order.par_iter().map(|&i| v[i as usize]).collect_into_vec(&mut self.v);
+    }
+
+    /// Frees what only a re-sort needs (when no body moves, nothing is re-sorted).
+    pub fn release_resort_state(&mut self) {
+        self.order = Vec::new();
+        self.keys = Vec::new();
+        self.moves = Vec::new();
+        self.grid.forget_order();
     }
 
     /// Number of boundary particles.

@@ -211,6 +211,11 @@ impl Grid {
         true
     }
 
+    /// Frees the keys [`Self::resort`] keeps (the next resort then sorts in full).
+    pub fn forget_order(&mut self) {
+        self.sorted_keys = Vec::new();
+    }
+
     /// Sets `cell_start[c]`, for c in `cells`, to the number of the `sorted` particles
     /// whose cell (`key`, ascending) is below c. In parallel over blocks of cells (the
     /// grid has tens of cells per fluid particle, most of them empty, so blocks of

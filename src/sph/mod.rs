@@ -388,6 +388,7 @@ impl FluidWorld {
     pub fn release_static_boundary_source(&mut self) {
         if !self.body_moves.iter().any(|&m| m) {
             self.boundary_source = BoundarySource::default();
+            self.boundary.release_resort_state();
         }
     }
 
