@@ -124,7 +124,7 @@ impl Grid {
     /// change. Any sorted `sorted_keys` of the same length gives the right order (a
     /// wrong one only makes more movers); another length, or more movers than a
     /// quarter of the particles, takes the full sort. Returns false when no particle
-    /// moved: the order is the identity, and `order` is left as it was.
+    /// changed cell: the order is the identity, and `order` is left as it was.
     pub fn resort(&mut self, keys: &[u32], order: &mut Vec<u32>) -> bool {
         let n = keys.len();
         // Per chunk: its movers' (new key, index) pairs, and the lowest and highest
