@@ -123,19 +123,17 @@ impl BoundaryParticles {
         }
         let grid = &self.grid;
         self.order.par_iter().map(|&i| grid.cell_of(&src.x[i as usize])).collect_into_vec(&mut self.keys);
+        fn gather<T: Copy + Send + Sync>(dst: &mut Vec<T>, from: &[T], order: &[u32]) {
+            order.par_iter().map(|&i| from[i as usize]).collect_into_vec(dst);
+        }
         if self.grid.resort(&self.keys, &mut self.moves) {
-            let order = &self.order;
-            self.moves.par_iter().map(|&j| order[j as usize]).collect_into_vec(&mut self.keys);
+            gather(&mut self.keys, &self.order, &self.moves);
             std::mem::swap(&mut self.order, &mut self.keys);
-            fn gather<T: Copy + Send + Sync>(dst: &mut Vec<T>, from: &[T], order: &[u32]) {
-                order.par_iter().map(|&i| from[i as usize]).collect_into_vec(dst);
-            }
             gather(&mut self.psi, &src.psi, &self.order);
             gather(&mut self.body, &src.body, &self.order);
         }
-        let (order, x, v) = (&self.order, &src.x, &src.v);
-        order.par_iter().map(|&i| x[i as usize]).collect_into_vec(&mut self.x);
-        order.par_iter().map(|&i| v[i as usize]).collect_into_vec(&mut self.v);
+        gather(&mut self.x, &src.x, &self.order);
+        gather(&mut self.v, &src.v, &self.order);
     }
 
     /// Frees what only a re-sort needs (when no body moves, nothing is re-sorted).

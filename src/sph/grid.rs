@@ -100,18 +100,18 @@ impl Grid {
     /// the grid has about ten cells per fluid particle (measured: the serial sort was
     /// the largest part of a step that one thread ran while the other waited).
     pub fn sort(&mut self, keys: &[u32], order: &mut Vec<u32>) {
-        let pairs = Self::sorted_pairs(keys);
-        pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
-        let cells = 0..self.cell_start.len();
-        Self::set_starts(&mut self.cell_start, cells, &pairs, |&p| (p >> 32) as usize);
+        self.sort_pairs(keys, order);
     }
 
-    /// The (key, index) pairs of `keys` in sorted order, dropped ones left out.
-    fn sorted_pairs(keys: &[u32]) -> Vec<u64> {
+    /// [`Self::sort`], returning the sorted (key, index) pairs, dropped ones left out.
+    fn sort_pairs(&mut self, keys: &[u32], order: &mut Vec<u32>) -> Vec<u64> {
         let mut pairs: Vec<u64> = keys.par_iter().enumerate().map(|(i, &k)| pair(k, i)).collect();
         pairs.par_sort();
         let kept = pairs.partition_point(|&q| (q >> 32) as u32 != DROP);
         pairs.truncate(kept);
+        pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
+        let cells = 0..self.cell_start.len();
+        Self::set_starts(&mut self.cell_start, cells, &pairs, |&p| (p >> 32) as usize);
         pairs
     }
 
@@ -144,11 +144,8 @@ impl Grid {
                 .collect()
         });
         let Some(moved) = moved.filter(|m| m.iter().map(|m| m.0.len()).sum::<usize>() <= n / 4) else {
-            let pairs = Self::sorted_pairs(keys);
-            pairs.par_iter().map(|&p| p as u32).collect_into_vec(order);
+            let pairs = self.sort_pairs(keys, order);
             pairs.par_iter().map(|&p| (p >> 32) as u32).collect_into_vec(&mut self.sorted_keys);
-            let cells = 0..self.cell_start.len();
-            Self::set_starts(&mut self.cell_start, cells, &pairs, |&p| (p >> 32) as usize);
             return true;
         };
         let lo = moved.iter().map(|m| m.1).min().unwrap_or(u32::MAX);
