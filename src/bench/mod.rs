@@ -246,14 +246,15 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
             let mut row = run_row(target, nt, false)?;
             if nt > 1 && threads.contains(&1) {
                 let paired = run_row(target, nt, true)?;
-                (row.paired_speedup, row.paired_best_speedup) = (paired.paired_speedup, paired.paired_best_speedup);
+                row.paired_speedup = paired.paired_speedup;
+                row.paired_best_speedup = paired.paired_best_speedup;
+                row.paired_phase_speedup = paired.paired_phase_speedup;
             }
+            let times = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{s:.2}x"));
             let one = rows.iter().find(|r| r.fluid_particles == row.fluid_particles && r.threads == 1);
-            let speedup =
-                one.map_or("-".to_string(), |o| format!("{:.2}x", o.us_per_particle_step / row.us_per_particle_step));
+            let speedup = times(one.map(|o| o.us_per_particle_step / row.us_per_particle_step));
             let phases: Vec<String> =
                 row.phase_percent.iter().filter(|(_, v)| *v >= 0.5).map(|(k, v)| format!("{k} {v:.0}")).collect();
-            let times = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{s:.2}x"));
             println!(
                 "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>8.3} {:>9} {:>7} {:>7} {:>8.0}  {}",
                 row.fluid_particles,
