@@ -3,11 +3,11 @@
 
 mod common;
 use common::repo_path;
-use fluidrig::probes::ProbeValues;
-use fluidrig::scene::Scene;
-use fluidrig::sim::Simulation;
+use fluidrig_sim::probes::ProbeValues;
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
 
-fn body_series(sim: &Simulation, name: &str) -> Vec<(f64, fluidrig::coupling::BodyState)> {
+fn body_series(sim: &Simulation, name: &str) -> Vec<(f64, fluidrig_sim::coupling::BodyState)> {
     let series = sim.probes.series();
     let s = series.iter().find(|s| s.name == name).expect("probe");
     let ProbeValues::Bodies(v) = &s.value else { panic!("body probe") };
@@ -56,7 +56,7 @@ fn box_of_density_1000_hovers_where_released() {
     scene.duration = 0.8;
     let b = &mut scene.bodies[0];
     let volume = 0.06f64.powi(3);
-    let fluidrig::scene::BodySource::Primitive { mass, .. } = &mut b.source else { panic!("a primitive box") };
+    let fluidrig_sim::scene::BodySource::Primitive { mass, .. } = &mut b.source else { panic!("a primitive box") };
     *mass = 1000.0 * volume;
     b.position[2] = 0.04; // fully under the 7.8 cm of water
     let sim = run(&scene);
@@ -136,7 +136,7 @@ fn the_flap_gate_hinge_holds_its_limits_while_water_pushes_it() {
     let scene = Scene::load(&repo_path("config/scenes/flap_gate.yaml")).expect("scene");
     let sim = run(&scene);
     let s = body_series(&sim, "flap");
-    let angle = |b: &fluidrig::coupling::BodyState| {
+    let angle = |b: &fluidrig_sim::coupling::BodyState| {
         let q = b.orientation_xyzw;
         // The flap turns about y only: the quaternion is (0, sin(a/2), 0, cos(a/2)).
         assert!(q[0].abs() < 1e-3 && q[2].abs() < 1e-3, "a turn about y only: {q:?}");

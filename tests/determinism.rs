@@ -3,9 +3,9 @@
 
 mod common;
 use common::repo_path;
-use fluidrig::report::Report;
-use fluidrig::scene::Scene;
-use fluidrig::sim::Simulation;
+use fluidrig_sim::report::Report;
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
 
 fn report_without_timing(threads: usize, seed: u64) -> serde_json::Value {
     let mut scene = Scene::load(&repo_path("config/scenes/dam_break_martin_moyce.yaml")).expect("scene");

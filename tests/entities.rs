@@ -3,9 +3,9 @@
 
 mod common;
 use common::repo_path;
-use fluidrig::entities::EditError;
-use fluidrig::scene::{Body, BodySource, Scene};
-use fluidrig::sim::Simulation;
+use fluidrig_sim::entities::EditError;
+use fluidrig_sim::scene::{Body, BodySource, Scene};
+use fluidrig_sim::sim::Simulation;
 use std::sync::Arc;
 
 const CUBE: &str = r#"<robot name="cube"><link name="base">

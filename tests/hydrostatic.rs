@@ -3,7 +3,7 @@
 
 mod common;
 use common::{probe, run_scene, scalars};
-use fluidrig::probes::ProbeValues;
+use fluidrig_sim::probes::ProbeValues;
 
 #[test]
 fn hydrostatic_tank_settles_to_the_hydrostatic_pressure() {
@@ -20,7 +20,7 @@ fn hydrostatic_tank_settles_to_the_hydrostatic_pressure() {
 
     // "After settling": the last 0.1 s of the run (the scene settles 0.6 s before t = 0).
     let t_end = sim.t;
-    let window = |s: &fluidrig::probes::ProbeSeries| -> Vec<usize> {
+    let window = |s: &fluidrig_sim::probes::ProbeSeries| -> Vec<usize> {
         (0..s.t.len()).filter(|&i| s.t[i] >= t_end - 0.1 - 1e-9).collect()
     };
 

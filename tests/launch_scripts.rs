@@ -4,8 +4,8 @@
 
 mod common;
 use common::repo_path;
+use fluidrig::params::{Config, PARAMETERS};
 use fluidrig::ros::args::params_file;
-use fluidrig::ros::node::{Config, PARAMETERS};
 
 #[test]
 fn params_file_sets_every_parameter_to_an_accepted_value() {

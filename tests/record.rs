@@ -5,8 +5,8 @@
 
 mod common;
 use common::{fluidrig, repo_path, ros_script_in_netns, ros_venv, temp_dir};
-use fluidrig::scene::Scene;
-use fluidrig::sim::Simulation;
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
@@ -134,6 +134,7 @@ fn simulate_records_what_the_simulation_computed() {
 /// Starts a long recording and waits until its metadata counts `frames` frames.
 fn long_recording(bag: &Path, frames: usize) -> std::process::Child {
     let mut child = Command::new(env!("CARGO_BIN_EXE_fluidrig"))
+        .current_dir(common::repo_root())
         .args(["simulate", SCENE, "--duration", "1000", "--record", bag.to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

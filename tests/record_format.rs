@@ -3,15 +3,18 @@
 
 mod common;
 use common::temp_dir;
-use fluidrig::coupling::BodyState;
+use fluidrig::msgs::cloud::{CloudLayout, Oversize};
+use fluidrig::msgs::topics::{cdr, FrameMessages, Topic};
 use fluidrig::record::bag::{BagWriter, ChunkCompression, TopicInfo};
-use fluidrig::record::replay::read_messages;
+use fluidrig::record::read::read_messages;
 use fluidrig::record::{RecordOptions, Recorder};
-use fluidrig::ros::physics::{BodyPose, Frame};
-use fluidrig::ros::topics::{cdr, FrameMessages, Topic};
+use fluidrig_sim::coupling::BodyState;
+use fluidrig_sim::snapshot::{BodyPose, Snapshot};
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
-fn frame(t: f64, changed: bool) -> Frame {
+/// A snapshot at `t` of a moving box and a fixed pillar (no fluid).
+fn frame(t: f64) -> Snapshot {
     let state = BodyState {
         position_m: [0.1, 0.2, t],
         orientation_xyzw: [0.0, 0.0, 0.0, 1.0],
@@ -19,17 +22,20 @@ fn frame(t: f64, changed: bool) -> Frame {
         angular_velocity_rad_s: [0.0; 3],
         submerged_fraction: None,
     };
-    Frame {
+    Snapshot {
         t,
         steps: (t * 1e4) as u64,
-        clouds: Vec::new(),
+        fluid: None,
         bodies: vec![
             BodyPose { frame: "box".into(), entity_root: true, dynamic: true, state: state.clone() },
             BodyPose { frame: "pillar".into(), entity_root: true, dynamic: false, state },
         ],
-        bodies_changed: changed,
-        world_frame: "world".into(),
     }
+}
+
+/// The messages of [`frame`] at `t`, in frame `world`.
+fn messages_of(t: f64, bodies_changed: bool) -> FrameMessages {
+    FrameMessages::of(&frame(t), None, "world", bodies_changed)
 }
 
 /// The recording's MCAP file.
@@ -48,7 +54,7 @@ fn a_cut_short_file_reads_up_to_its_last_whole_chunk() {
     let bag = dir.join("bag");
     let topics = vec![TopicInfo::new("/clock", &Topic::Clock.ros_type(), Topic::Clock.qos(false))];
     let mut w = BagWriter::create(&bag, topics, ChunkCompression::Zstd, BTreeMap::new()).expect("bag");
-    let msg = |k: u64| cdr(&FrameMessages::of(frame(k as f64 * 0.01, false)).clock).expect("cdr");
+    let msg = |k: u64| cdr(&messages_of(k as f64 * 0.01, false).clock).expect("cdr");
     // Three chunks of ten messages, then a fourth chunk that is never closed.
     for k in 0..30 {
         w.write(0, k * 10_000_000, &msg(k)).expect("write");
@@ -86,9 +92,11 @@ fn a_time_reset_continues_the_timeline_and_keeps_the_stamps() {
     let dir = temp_dir("format-reset");
     let bag = dir.join("bag");
     let r = Recorder::start(RecordOptions::new(&bag, ChunkCompression::Lz4)).expect("recorder");
+    let layout =
+        CloudLayout { extras: Vec::new(), frame_id: "world".into(), max_points: 100_000, oversize: Oversize::Split };
     // 0, 0.1, 0.2, then a reset to 0 and on to 0.1 (the node's reset_simulation).
     for (t, changed) in [(0.0, true), (0.1, false), (0.2, false), (0.0, true), (0.1, false)] {
-        assert!(r.record(&frame(t, changed)));
+        assert!(r.record(&Arc::new(frame(t)), &layout, changed));
     }
     let summary = r.finish().expect("finish");
     assert_eq!(summary.frames, 5);
@@ -100,7 +108,7 @@ fn a_time_reset_continues_the_timeline_and_keeps_the_stamps() {
     // The log runs on: 0, 0.1, 0.2, 0.2 (the reset frame, logged where the run was), 0.3.
     assert_eq!(logs, [0, 100_000_000, 200_000_000, 200_000_000, 300_000_000]);
     // ... while the messages are what was published: the clock reads 0.1 again at the end.
-    let published = cdr(&FrameMessages::of(frame(0.1, false)).clock).expect("cdr");
+    let published = cdr(&messages_of(0.1, false).clock).expect("cdr");
     assert_eq!(clocks[4].data, published);
     // /tf_static with the first frame and again after the reset (bodies changed).
     assert_eq!(messages.iter().filter(|m| m.topic == "/tf_static").count(), 2);
@@ -109,7 +117,7 @@ fn a_time_reset_continues_the_timeline_and_keeps_the_stamps() {
 
 #[test]
 fn a_frame_becomes_the_node_messages_in_publish_order() {
-    let m = FrameMessages::of(frame(1.25, true));
+    let m = messages_of(1.25, true);
     let topics: Vec<Topic> = m.serialized().expect("serializes").into_iter().map(|(t, _)| t).collect();
     assert_eq!(topics, [Topic::Poses, Topic::Tf, Topic::TfStatic, Topic::Clock]);
     assert_eq!(m.poses.poses.len(), 2, "both entity roots");

@@ -2,7 +2,8 @@
 
 mod common;
 use common::temp_dir;
-use fluidrig::ros::args::{ParamValue, RosArgs};
+use fluidrig::params::ParamValue;
+use fluidrig::ros::args::RosArgs;
 
 fn strings(a: &[&str]) -> Vec<String> {
     a.iter().map(|s| s.to_string()).collect()

@@ -2,15 +2,22 @@
 
 mod common;
 use common::repo_path;
-use fluidrig::ros::cloud::{read_field, CloudLayout, Extra, Oversize, Time, FLOAT32};
-use fluidrig::scene::Scene;
-use fluidrig::sim::Simulation;
+use fluidrig::msgs::cloud::{read_field, CloudLayout, Extra, Oversize, Time, FLOAT32};
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
+use fluidrig_sim::snapshot::{FluidSnapshot, Snapshot};
 
 fn falling_column() -> Simulation {
     let scene = Scene::load(&repo_path("config/scenes/dam_break_martin_moyce.yaml")).expect("scene");
     let mut sim = Simulation::new(&scene).expect("sim");
     sim.run_until(0.02, |_| {}).expect("run");
     sim
+}
+
+/// The fluid of `sim` as the node takes it, with every field a cloud may carry.
+fn fluid(sim: &Simulation) -> FluidSnapshot {
+    let all = [Extra::Speed, Extra::Pressure, Extra::Density];
+    Snapshot::capture(sim, Some(&all)).fluid.expect("asked for the fluid")
 }
 
 fn layout(max_points: usize, oversize: Oversize) -> CloudLayout {
@@ -26,7 +33,7 @@ fn layout(max_points: usize, oversize: Oversize) -> CloudLayout {
 fn a_cloud_carries_every_particle_with_its_fields() {
     let sim = falling_column();
     let n = sim.world.fluid.len();
-    let clouds = layout(usize::MAX, Oversize::Split).clouds(&sim.world, sim.t);
+    let clouds = layout(usize::MAX, Oversize::Split).clouds(&fluid(&sim), sim.t);
     assert_eq!(clouds.len(), 1);
     let c = &clouds[0];
     let names: Vec<&str> = c.fields.iter().map(|f| f.name.as_str()).collect();
@@ -64,14 +71,14 @@ fn large_frames_split_into_clouds_or_are_decimated() {
     let sim = falling_column();
     let n = sim.world.fluid.len();
     let max = n / 3 + 7;
-    let split = layout(max, Oversize::Split).clouds(&sim.world, sim.t);
+    let split = layout(max, Oversize::Split).clouds(&fluid(&sim), sim.t);
     assert_eq!(split.len(), n.div_ceil(max));
     assert!(split.iter().all(|c| c.width as usize <= max && c.header == split[0].header));
     assert_eq!(split.iter().map(|c| c.width as usize).sum::<usize>(), n, "every particle once");
     let xs: Vec<f32> = split.iter().flat_map(|c| read_field(c, "x").expect("x")).collect();
     assert_eq!(xs, sim.world.fluid.x.iter().map(|p| p.x).collect::<Vec<_>>());
 
-    let dec = layout(max, Oversize::Decimate).clouds(&sim.world, sim.t);
+    let dec = layout(max, Oversize::Decimate).clouds(&fluid(&sim), sim.t);
     assert_eq!(dec.len(), 1);
     assert_eq!(dec[0].width as usize, max);
     let xd = read_field(&dec[0], "x").expect("x");

@@ -6,9 +6,9 @@
 
 mod common;
 use common::{repo_path, ros_script_in_netns, ros_venv};
-use fluidrig::scene::Scene;
-use fluidrig::sim::Simulation;
-use fluidrig::time::Stepper;
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
+use fluidrig_sph::time::Stepper;
 
 #[test]
 fn node_serves_a_real_rclpy_client() {

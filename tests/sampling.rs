@@ -1,9 +1,9 @@
 //! Surface sampling: every sample on the surface, none closer than r, no surface point
 //! farther than 1.05 r from a sample, same seed same samples.
 
-use fluidrig::sampling::level_set::{LevelSet, Offset, Primitive, P3};
-use fluidrig::sampling::quality::measure;
-use fluidrig::sampling::{sample, SamplingParams};
+use fluidrig_sph::sampling::level_set::{LevelSet, Offset, Primitive, P3};
+use fluidrig_sph::sampling::quality::measure;
+use fluidrig_sph::sampling::{sample, SamplingParams};
 
 /// Checks the three properties on the zero set of `ls` sampled at radius `r`.
 fn check(name: &str, ls: &dyn LevelSet, r: f64, probes: usize) -> usize {
@@ -44,7 +44,7 @@ fn box_with_edges_and_corners_is_sampled_on_surface_poisson_and_maximal() {
         for sy in [-1.0, 1.0] {
             for sz in [-1.0, 1.0] {
                 let corner = P3::new(0.1 * sx, 0.05 * sy, 0.03 * sz);
-                let d = fluidrig::sampling::quality::nearest_sample(&s.set, &corner, 0.02) / 0.005;
+                let d = fluidrig_sph::sampling::quality::nearest_sample(&s.set, &corner, 0.02) / 0.005;
                 assert!(d <= 1.05, "corner {corner:?} is {d} r from a sample");
                 for t in 0..20 {
                     let u = t as f64 / 19.0 * 2.0 - 1.0;
@@ -53,7 +53,7 @@ fn box_with_edges_and_corners_is_sampled_on_surface_poisson_and_maximal() {
                         P3::new(0.1 * sx, 0.05 * u, 0.03 * sz),
                         P3::new(0.1 * sx, 0.05 * sy, 0.03 * u),
                     ] {
-                        let d = fluidrig::sampling::quality::nearest_sample(&s.set, &e, 0.02) / 0.005;
+                        let d = fluidrig_sph::sampling::quality::nearest_sample(&s.set, &e, 0.02) / 0.005;
                         assert!(d <= 1.05, "edge point {e:?} is {d} r from a sample");
                     }
                 }
@@ -86,7 +86,7 @@ fn same_seed_same_samples_other_seed_other_samples() {
 
 #[test]
 fn paper_2d_experiment_relaxation_settles_within_30_iterations_for_less_work_than_random() {
-    use fluidrig::sampling::{experiment_2d, settling_iteration};
+    use fluidrig_sph::sampling::{experiment_2d, settling_iteration};
     // r = 0.008: 100 points are then ~55 % of hexagonal packing, near a maximal
     // Poisson-disk set (METHOD.md); the paper does not give its r.
     for seed in 1..=8 {
@@ -109,12 +109,13 @@ fn paper_2d_experiment_relaxation_settles_within_30_iterations_for_less_work_tha
 
 mod meshes {
     use super::check;
-    use fluidrig::sampling::level_set::{LevelSet, P3};
-    use fluidrig::sampling::mesh::{load_mesh, MeshError, MeshLevelSet};
+    use fluidrig_sim::assets::mesh::{load_mesh, MeshError};
+    use fluidrig_sph::sampling::level_set::{LevelSet, P3};
+    use fluidrig_sph::sampling::mesh::MeshLevelSet;
     use std::path::PathBuf;
 
     fn shipped(name: &str) -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("urdf/meshes").join(name)
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../urdf/meshes").join(name)
     }
 
     #[test]

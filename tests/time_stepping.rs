@@ -2,9 +2,9 @@
 
 mod common;
 use common::repo_path;
-use fluidrig::scene::Scene;
-use fluidrig::sim::{SimError, Simulation};
-use fluidrig::time::{Cfl, DtLimit, Stepper};
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::{SimError, Simulation};
+use fluidrig_sph::time::{Cfl, DtLimit, Stepper};
 
 const CFL: Stepper = Stepper::GlobalCfl(Cfl { dt_max: 1e-3, ..Cfl::GLOBAL });
 

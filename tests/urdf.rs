@@ -4,7 +4,7 @@
 
 mod common;
 use common::{repo_path, temp_dir};
-use fluidrig::assets::{load_robot, JointKind, ShapeSource};
+use fluidrig_sim::assets::{load_robot, JointKind, ShapeSource};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {

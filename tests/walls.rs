@@ -3,12 +3,12 @@
 
 mod common;
 use common::{repo_path, run_scene};
-use fluidrig::sampling::level_set::Primitive;
-use fluidrig::scene::Scene;
-use fluidrig::sim::{sample_cached, sampling_params, wall_sheet_offset};
-use fluidrig::sph::boundary_akinci2012::{akinci_psi, BoundarySource, STATIC};
-use fluidrig::sph::kernel::CubicSpline;
-use fluidrig::sph::{FluidWorld, Real, Vec3, WcsphParams};
+use fluidrig_sim::bodies::{sample_cached, sampling_params, wall_sheet_offset};
+use fluidrig_sim::scene::Scene;
+use fluidrig_sph::boundary_akinci2012::{akinci_psi, BoundarySource, STATIC};
+use fluidrig_sph::kernel::CubicSpline;
+use fluidrig_sph::sampling::level_set::Primitive;
+use fluidrig_sph::{FluidWorld, Real, Vec3, WcsphParams};
 
 /// Mean rho / rho0 - 1 over the particles that `pick` selects.
 fn mean_error(w: &FluidWorld, pick: impl Fn(&Vec3) -> bool) -> (f64, usize) {

@@ -1,15 +1,16 @@
 //! Helpers shared by the physics tests.
 #![allow(dead_code)]
 
-use fluidrig::probes::{ProbeSeries, ProbeValues};
-use fluidrig::scene::Scene;
-use fluidrig::sim::Simulation;
+use fluidrig_sim::probes::{ProbeSeries, ProbeValues};
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
 use std::path::PathBuf;
 
 /// Runs the `fluidrig` binary with `args`, its sample cache in a folder of this test
 /// run's own.
 pub fn fluidrig(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_fluidrig"))
+        .current_dir(repo_root())
         .args(args)
         .env("FLUIDRIG_CACHE_DIR", std::env::temp_dir().join(format!("fluidrig-cache-{}", std::process::id())))
         .output()
@@ -23,9 +24,15 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     d
 }
 
+/// The repository's root (these tests belong to `crates/fluidrig`).
+pub fn repo_root() -> PathBuf {
+    let crate_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    crate_dir.parent().and_then(|c| c.parent()).expect("crates/fluidrig lies two folders down").to_path_buf()
+}
+
 /// A path inside the repository.
 pub fn repo_path(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+    repo_root().join(rel)
 }
 
 /// Loads a shipped scene and runs it to its duration.
@@ -67,7 +74,7 @@ pub fn read_csv(rel: &str) -> Vec<(f64, f64)> {
 pub fn interpolate(t: &[f64], v: &[f64], tq: f64) -> f64 {
     let inside = !t.is_empty() && tq >= t[0] && tq < t[t.len() - 1];
     assert!(inside, "{tq} inside the sampled range [{}, {}]", t[0], t[t.len() - 1]);
-    fluidrig::util::interpolate(t, v, tq).expect("inside the samples")
+    fluidrig_sph::util::interpolate(t, v, tq).expect("inside the samples")
 }
 
 /// The Python environment of the ROS tests (rclpy, rosbags, mcap; built by

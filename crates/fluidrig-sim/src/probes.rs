@@ -1,0 +1,151 @@
+//! Probes declared in the scene, sampled at their rates of simulated time.
+
+use crate::coupling::{BodyState, Coupling};
+use crate::scene::{Primitive, Probe, ProbeKind, Scene};
+use fluidrig_sph::interpolation::FluidStats;
+use fluidrig_sph::{FluidWorld, Real, Vec3};
+use serde::Serialize;
+
+/// The recorded series of one probe.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProbeSeries {
+    pub name: String,
+    pub kind: &'static str,
+    /// Unit of `value` (a record of named fields for `fluid_stats`).
+    pub(crate) unit: &'static str,
+    pub t: Vec<f64>,
+    pub value: ProbeValues,
+}
+
+/// Samples of a probe: numbers, or records for `fluid_stats`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ProbeValues {
+    Scalar(Vec<f64>),
+    Stats(Vec<FluidStats>),
+    Bodies(Vec<BodyState>),
+}
+
+struct Scheduled {
+    probe: Probe,
+    /// Index of the next sample: it is due at t = next / rate.
+    next: u64,
+    series: ProbeSeries,
+}
+
+/// All probes of a scene and their schedules.
+pub struct ProbeSet {
+    scheduled: Vec<Scheduled>,
+    floor_z: Real,
+    spacing: Real,
+    container: ([f64; 3], [f64; 3]),
+}
+
+impl ProbeSet {
+    /// The probes of `scene`, none sampled yet.
+    pub fn new(scene: &Scene) -> ProbeSet {
+        let scheduled = scene
+            .probes
+            .iter()
+            .map(|p| {
+                let (unit, value) = match p.kind {
+                    ProbeKind::Pressure { .. } => ("Pa", ProbeValues::Scalar(Vec::new())),
+                    ProbeKind::WaterHeight { .. } => ("m", ProbeValues::Scalar(Vec::new())),
+                    ProbeKind::SurgeFront { .. } => ("m", ProbeValues::Scalar(Vec::new())),
+                    ProbeKind::FluidStats => ("record", ProbeValues::Stats(Vec::new())),
+                    ProbeKind::BodyState { .. } => ("record", ProbeValues::Bodies(Vec::new())),
+                };
+                Scheduled {
+                    probe: p.clone(),
+                    next: 0,
+                    series: ProbeSeries { name: p.name.clone(), kind: p.kind.kind_name(), unit, t: Vec::new(), value },
+                }
+            })
+            .collect();
+        ProbeSet {
+            scheduled,
+            floor_z: scene.container.min[2] as Real,
+            spacing: scene.solver.spacing() as Real,
+            container: (scene.container.min, scene.container.max),
+        }
+    }
+
+    /// Samples every probe that is due at time `t` (at most once per call).
+    pub fn sample_due(&mut self, t: f64, world: &FluidWorld, coupling: Option<&Coupling>) {
+        let (floor_z, spacing, container) = (self.floor_z, self.spacing, self.container);
+        for s in &mut self.scheduled {
+            let due = s.next as f64 / s.probe.rate_hz;
+            if t + 1e-12 < due {
+                continue;
+            }
+            // Skip samples a long step jumped over rather than repeating this one.
+            s.next = (t * s.probe.rate_hz + 1e-9).floor() as u64 + 1;
+            s.series.t.push(t);
+            match (&s.probe.kind, &mut s.series.value) {
+                (ProbeKind::Pressure { point }, ProbeValues::Scalar(v)) => {
+                    v.push(world.pressure_at(Vec3::new(point[0] as Real, point[1] as Real, point[2] as Real)))
+                }
+                (ProbeKind::WaterHeight { xy }, ProbeValues::Scalar(v)) => {
+                    v.push(world.water_height_at(xy[0] as Real, xy[1] as Real, floor_z, spacing))
+                }
+                (ProbeKind::SurgeFront { axis, min_neighbours }, ProbeValues::Scalar(v)) => {
+                    let (a, sign) = axis.index_sign();
+                    v.push(world.surge_front(a, sign, *min_neighbours, spacing))
+                }
+                (ProbeKind::FluidStats, ProbeValues::Stats(v)) => v.push(world.stats()),
+                (ProbeKind::BodyState { body }, ProbeValues::Bodies(v)) => {
+                    // Validation checked the name; a scene always builds its bodies.
+                    if let Some((c, i)) = coupling.and_then(|c| c.index_of(body).map(|i| (c, i))) {
+                        let mut st = c.state(i);
+                        st.submerged_fraction = submerged_fraction(c, i, &st, world, floor_z, spacing, container);
+                        v.push(st);
+                    }
+                }
+                _ => unreachable!("series type is chosen from the probe kind in ProbeSet::new"),
+            }
+        }
+    }
+
+    /// The recorded series, in scene order.
+    pub fn series(&self) -> Vec<ProbeSeries> {
+        self.scheduled.iter().map(|s| s.series.clone()).collect()
+    }
+}
+
+/// Fraction of body `i`'s volume below the free surface around it: the water height
+/// averaged at four points three spacings beyond the body's horizontal reach (inside
+/// the tank), against the body's vertical extent. Boxes (any orientation, by the
+/// height of the level between their lowest and highest corner) and spheres (cap volume).
+fn submerged_fraction(
+    c: &Coupling,
+    i: usize,
+    st: &BodyState,
+    world: &FluidWorld,
+    floor_z: Real,
+    spacing: Real,
+    (lo, hi): ([f64; 3], [f64; 3]),
+) -> Option<f64> {
+    let (z0, z1) = c.vertical_extent(i)?;
+    let reach = match c.bodies[i].primitive? {
+        Primitive::Box { size } => 0.5 * (size[0] * size[0] + size[1] * size[1]).sqrt(),
+        Primitive::Sphere { radius } => radius,
+        _ => return None,
+    } + 3.0 * spacing as f64;
+    let [x, y, _] = st.position_m;
+    let pts = [(x + reach, y), (x - reach, y), (x, y + reach), (x, y - reach)];
+    let levels: Vec<f64> = pts
+        .iter()
+        .map(|&(px, py)| (px.clamp(lo[0], hi[0]), py.clamp(lo[1], hi[1])))
+        .map(|(px, py)| floor_z as f64 + world.water_height_at(px as Real, py as Real, floor_z, spacing))
+        .collect();
+    let level = levels.iter().sum::<f64>() / levels.len() as f64;
+    let h = (level - z0).clamp(0.0, z1 - z0);
+    Some(match c.bodies[i].primitive? {
+        Primitive::Sphere { radius } => {
+            std::f64::consts::PI * h * h * (3.0 * radius - h)
+                / 3.0
+                / (4.0 / 3.0 * std::f64::consts::PI * radius.powi(3))
+        }
+        _ => h / (z1 - z0),
+    })
+}

@@ -1,0 +1,241 @@
+//! Scenes: the YAML file ([`raw`]) and its validated form ([`Scene`]), in SI units.
+//!
+//! A scene is read once, checked once, and from then on the physics sees only
+//! finite, positive, consistent numbers. Every error names the file, the field
+//! (as a dotted path such as `solver.particle_radius_m`) and what is wrong.
+
+pub mod raw;
+mod validate;
+
+pub use fluidrig_sph::sampling::level_set::Primitive;
+pub use fluidrig_sph::sampling::Relaxation;
+use fluidrig_sph::time::Stepper;
+pub use raw::Axis;
+use raw::RawScene;
+use std::path::Path;
+
+/// What was wrong with a scene, and where.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct SceneError {
+    /// The scene file (or `<string>` for in-memory text).
+    pub(crate) file: String,
+    /// Dotted path of the offending field, or `(file)` for the whole file.
+    pub field: String,
+    /// What is wrong, in words a person can act on.
+    pub message: String,
+}
+
+/// A box tank: interior `min..max`, floor at `min[2]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Container {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub(crate) open_top: bool,
+}
+
+/// A box of fluid and its initial velocity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FluidBlock {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub(crate) velocity: [f64; 3],
+}
+
+impl FluidBlock {
+    /// Particles per axis on a cubic lattice of the given spacing (first particle half a
+    /// spacing in from `min`).
+    pub fn lattice_counts(&self, spacing: f64) -> [usize; 3] {
+        std::array::from_fn(|a| ((self.max[a] - self.min[a]) / spacing + 1e-6).floor().max(0.0) as usize)
+    }
+}
+
+/// Validated solver settings. `speed_of_sound` is resolved (never `auto` here).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solver {
+    pub particle_radius: f64,
+    pub(crate) support_radius_factor: f64,
+    pub rest_density: f64,
+    pub speed_of_sound: f64,
+    pub viscosity_alpha: f64,
+    pub boundary_friction: f64,
+    pub(crate) boundary_adhesion: f64,
+    pub(crate) tension: bool,
+    pub initial_jitter: f64,
+}
+
+impl Solver {
+    /// Kernel support radius h.
+    pub fn support_radius(&self) -> f64 {
+        self.particle_radius * self.support_radius_factor
+    }
+    /// Lattice spacing of fluid particles, 2 r.
+    pub fn spacing(&self) -> f64 {
+        2.0 * self.particle_radius
+    }
+}
+
+/// What a probe measures.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProbeKind {
+    Pressure { point: [f64; 3] },
+    WaterHeight { xy: [f64; 2] },
+    SurgeFront { axis: Axis, min_neighbours: u32 },
+    FluidStats,
+    BodyState { body: String },
+}
+
+impl ProbeKind {
+    /// The `kind` string of the scene file.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ProbeKind::Pressure { .. } => "pressure",
+            ProbeKind::WaterHeight { .. } => "water_height",
+            ProbeKind::SurgeFront { .. } => "surge_front",
+            ProbeKind::FluidStats => "fluid_stats",
+            ProbeKind::BodyState { .. } => "body_state",
+        }
+    }
+}
+
+/// A named probe sampled at `rate_hz` of simulated time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    pub name: String,
+    pub rate_hz: f64,
+    pub kind: ProbeKind,
+}
+
+/// A validated scene, SI units throughout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub name: String,
+    pub gravity: [f64; 3],
+    pub container: Container,
+    pub fluid_blocks: Vec<FluidBlock>,
+    pub solver: Solver,
+    pub time_stepping: Stepper,
+    pub duration: f64,
+    pub seed: u64,
+    pub probes: Vec<Probe>,
+    /// A damped run before t = 0, if the scene asks for one.
+    pub(crate) settle: Option<Settle>,
+    pub(crate) boundary_sampling: BoundarySampling,
+    pub bodies: Vec<Body>,
+    /// Folders for `package://` URDF paths, resolved against the scene's folder.
+    pub(crate) package_paths: Vec<std::path::PathBuf>,
+}
+
+/// Where a body's geometry and mass come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodySource {
+    Primitive {
+        shape: Primitive,
+        mass: f64,
+    },
+    /// A URDF file (path resolved against the scene's folder); `fixed_root` pins its
+    /// root link to the world.
+    Urdf {
+        path: std::path::PathBuf,
+        fixed_root: bool,
+    },
+    /// URDF text (a spawn request's), named `label` in messages; relative mesh paths
+    /// resolve against the scene's folder and package paths.
+    UrdfText {
+        text: std::sync::Arc<str>,
+        label: String,
+        fixed_root: bool,
+    },
+}
+
+/// Whether `name` can name a body: it becomes a TF frame and `BODY/LINK` names its
+/// links' frames, so letters, digits, `_`, `-` and `.` only.
+pub fn check_entity_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("a body's name must not be empty".into());
+    }
+    match name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))) {
+        Some(c) => Err(format!("`{name}` contains `{c}`: a body's name is letters, digits, `_`, `-` and `.` only")),
+        None => Ok(()),
+    }
+}
+
+/// A validated rigid body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub name: String,
+    pub source: BodySource,
+    pub position: [f64; 3],
+    pub rpy: [f64; 3],
+    pub dynamic: bool,
+    pub linear_velocity: [f64; 3],
+    pub angular_velocity: [f64; 3],
+}
+
+/// Validated boundary sampling settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundarySampling {
+    /// Poisson radius as a fraction of the fluid spacing.
+    pub(crate) radius_factor: f64,
+    pub(crate) k: u32,
+    pub(crate) e: f64,
+    pub(crate) relaxation: Relaxation,
+    pub(crate) iterations: u32,
+    pub(crate) f: f64,
+}
+
+/// Damped settling before t = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settle {
+    pub(crate) duration: f64,
+    pub(crate) damping_time: f64,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file.clone(),
+            field: "(file)".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        let default_name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+        Self::from_yaml(&text, &file, default_name)
+    }
+
+    /// Parses and validates scene text; `file` names it in errors.
+    pub fn from_yaml(text: &str, file: &str, default_name: &str) -> Result<Scene, SceneError> {
+        let de = serde_yaml::Deserializer::from_str(text);
+        let raw: RawScene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let loc =
+                inner.location().map(|l| format!(" (line {}, column {})", l.line(), l.column())).unwrap_or_default();
+            // serde_yaml's message may already start with the path; say it once.
+            let text = inner.to_string();
+            let text = text.strip_prefix(&format!("{path}: ")).unwrap_or(&text).to_string();
+            let text = match text.rfind(" at line ") {
+                Some(k) if inner.location().is_some() => text[..k].to_string(),
+                _ => text,
+            };
+            SceneError {
+                file: file.to_string(),
+                field: if path == "." || path.is_empty() { "(file)".into() } else { path },
+                message: format!("{text}{loc}"),
+            }
+        })?;
+        validate::validate(raw, file, default_name)
+    }
+
+    /// Number of fluid particles the blocks create.
+    pub fn fluid_particle_count(&self) -> usize {
+        let s = self.solver.spacing();
+        self.fluid_blocks.iter().map(|b| b.lattice_counts(s).iter().product::<usize>()).sum()
+    }
+
+    /// Height of the highest fluid above the floor (the `H` of hydrostatics and of `auto`).
+    pub fn fluid_height(&self) -> f64 {
+        self.fluid_blocks.iter().map(|b| b.max[2] - self.container.min[2]).fold(0.0, f64::max)
+    }
+}

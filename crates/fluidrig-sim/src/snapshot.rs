@@ -1,0 +1,115 @@
+//! What a frame is: the simulation's state at one instant as plain arrays, copied out of
+//! the [`Simulation`] so that the ROS side and the recorder turn it into messages on
+//! their own threads (shared as an `Arc`), while the physics goes on.
+
+use crate::coupling::BodyState;
+use crate::sim::Simulation;
+
+/// A per-particle value a snapshot may carry besides the positions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FluidField {
+    Speed,
+    Pressure,
+    Density,
+}
+
+impl FluidField {
+    /// The field's name (in clouds and in the `point_fields` parameter).
+    pub fn name(self) -> &'static str {
+        match self {
+            FluidField::Speed => "speed",
+            FluidField::Pressure => "pressure",
+            FluidField::Density => "density",
+        }
+    }
+
+    /// Parses a field name.
+    pub fn parse(s: &str) -> Result<FluidField, String> {
+        match s {
+            "speed" => Ok(FluidField::Speed),
+            "pressure" => Ok(FluidField::Pressure),
+            "density" => Ok(FluidField::Density),
+            other => Err(format!("unknown point field `{other}` (speed, pressure or density)")),
+        }
+    }
+}
+
+/// The fluid's particles, in the simulation's (cell-sorted) order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FluidSnapshot {
+    pub x: Vec<[f32; 3]>,
+    /// The fields asked for, each with one value per particle.
+    pub(crate) fields: Vec<(FluidField, Vec<f32>)>,
+}
+
+impl FluidSnapshot {
+    /// The values of `field`, if it was captured.
+    pub fn field(&self, field: FluidField) -> Option<&[f32]> {
+        self.fields.iter().find(|(f, _)| *f == field).map(|(_, v)| v.as_slice())
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// One link group's pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyPose {
+    /// TF frame: the entity's name for its root, `ENTITY/LINK` for other links.
+    pub frame: String,
+    pub entity_root: bool,
+    pub dynamic: bool,
+    pub state: BodyState,
+}
+
+/// The state at one instant.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Snapshot {
+    /// Simulated seconds.
+    pub t: f64,
+    pub steps: u64,
+    /// `None` when nobody needs the fluid (no cloud subscriber, no recorder).
+    pub fluid: Option<FluidSnapshot>,
+    pub bodies: Vec<BodyPose>,
+}
+
+impl Snapshot {
+    /// The simulation's state now; the fluid only when `fluid` names what to carry.
+    pub fn capture(sim: &Simulation, fluid: Option<&[FluidField]>) -> Snapshot {
+        let fluid = fluid.map(|fields| {
+            let f = &sim.world.fluid;
+            let n = f.len();
+            FluidSnapshot {
+                x: f.x.iter().map(|p| [p.x, p.y, p.z]).collect(),
+                fields: fields
+                    .iter()
+                    .map(|&field| {
+                        let v = match field {
+                            FluidField::Speed => f.v.iter().map(|v| v.norm()).collect(),
+                            FluidField::Pressure => (0..n).map(|i| f.pressure(i)).collect(),
+                            FluidField::Density => f.rho.clone(),
+                        };
+                        (field, v)
+                    })
+                    .collect(),
+            }
+        });
+        let mut bodies = Vec::new();
+        if let Some(c) = &sim.coupling {
+            for (i, b) in c.bodies.iter().enumerate() {
+                bodies.push(BodyPose {
+                    frame: b.name.clone(),
+                    entity_root: !b.name.contains('/'),
+                    dynamic: b.dynamic,
+                    state: c.state(i),
+                });
+            }
+        }
+        Snapshot { t: sim.t, steps: sim.steps, fluid, bodies }
+    }
+}

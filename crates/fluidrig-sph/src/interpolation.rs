@@ -1,0 +1,148 @@
+//! Measurements of the fluid at points: pressure next to walls, water height, surge
+//! front and global statistics. They read the state and never change it.
+
+use crate::world::{deterministic_sum, FluidWorld};
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+
+/// Global statistics of the fluid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct FluidStats {
+    /// Mean of |rho/rho0 - 1| over all particles (free-surface particles included).
+    pub mean_density_error: f64,
+    /// Max of |rho/rho0 - 1|.
+    pub(crate) max_density_error: f64,
+    /// Mean of max(rho/rho0 - 1, 0): compression only, the measure of incompressible
+    /// solvers, blind to the kernel deficiency at the free surface.
+    pub mean_compression: f64,
+    /// Max of max(rho/rho0 - 1, 0).
+    pub(crate) max_compression: f64,
+    /// Kinetic energy, J.
+    pub(crate) kinetic_energy_j: f64,
+    /// Largest speed, m/s.
+    pub max_speed_m_s: f64,
+    /// Particles that left the domain so far.
+    pub escaped: u64,
+    /// Particles with a non-finite position, velocity or density.
+    pub nan_count: u64,
+}
+
+impl FluidWorld {
+    /// Pressure at `x`, extrapolated from the fluid around it with the hydrostatic
+    /// correction of Adami, Hu and Adams (2012), eq. 27:
+    /// p(x) = [sum_j p_j W + g . sum_j rho_j (x - x_j) W] / sum_j W, which stays right at a
+    /// wall where all the fluid lies on one side. Zero where no fluid is within h.
+    pub fn pressure_at(&self, x: Vec3) -> f64 {
+        let f = &self.fluid;
+        let h2 = self.params.h * self.params.h;
+        let g = self.params.gravity;
+        let (mut sw, mut sp, mut sg) = (0.0f64, 0.0f64, 0.0f64);
+        self.grid.for_each_range(&x, |r| {
+            for j in r {
+                let d = x - f.x[j];
+                let r2 = d.norm_squared();
+                if r2 < h2 {
+                    let w = self.kernel.w(r2.sqrt()) as f64;
+                    sw += w;
+                    sp += self.params.fluid_pressure(f.pressure(j)) as f64 * w;
+                    sg += (f.rho[j] * g.dot(&d)) as f64 * w;
+                }
+            }
+        });
+        if sw > 0.0 {
+            ((sp + sg) / sw).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Free-surface height above `floor_z` at horizontal position (x, y): the top of the
+    /// fluid column within one particle spacing of the vertical line, walked up from the
+    /// floor and stopping at the first gap wider than h (so droplets above the surface
+    /// do not count). Zero where the floor is dry.
+    pub fn water_height_at(&self, x: Real, y: Real, floor_z: Real, spacing: Real) -> f64 {
+        let f = &self.fluid;
+        let p = Vec3::new(x, y, floor_z);
+        let mut zs: Vec<Real> = Vec::new();
+        self.grid.for_each_column_range(&p, |r| {
+            for j in r {
+                let dx = f.x[j].x - x;
+                let dy = f.x[j].y - y;
+                if dx * dx + dy * dy <= spacing * spacing {
+                    zs.push(f.x[j].z);
+                }
+            }
+        });
+        zs.sort_by(|a, b| a.total_cmp(b));
+        let h = self.params.h;
+        let mut top = floor_z;
+        let mut wet = false;
+        for z in zs {
+            if z - top > h {
+                break;
+            }
+            top = z;
+            wet = true;
+        }
+        if wet {
+            (top + 0.5 * spacing - floor_z) as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// Furthest extent of the fluid along `axis` (0, 1, 2) in direction `sign`, over
+    /// particles with at least `min_neighbours` fluid neighbours (isolated droplets do not
+    /// count), plus half a spacing: a particle stands for the fluid up to its edge.
+    /// Returned as a world coordinate; NaN when no particle qualifies.
+    pub fn surge_front(&self, axis: usize, sign: f64, min_neighbours: u32, spacing: Real) -> f64 {
+        let f = &self.fluid;
+        let best = (0..f.len())
+            .into_par_iter()
+            .filter(|&i| self.has_fluid_neighbours(i, min_neighbours))
+            .map(|i| sign * f.x[i][axis] as f64)
+            .reduce(|| f64::NEG_INFINITY, f64::max);
+        if best.is_finite() {
+            sign * (best + 0.5 * spacing as f64)
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Whether fluid particle `i` has at least `n` fluid neighbours closer than h,
+    /// counted from the grid (neighbour lists are partial under individual steps).
+    pub fn has_fluid_neighbours(&self, i: usize, n: u32) -> bool {
+        let (x, h2) = (&self.fluid.x, self.params.h * self.params.h);
+        let xi = x[i];
+        let mut count = 0u32;
+        self.grid.for_each_range(&xi, |r| {
+            if count < n {
+                count += r.filter(|&j| j != i && (xi - x[j]).norm_squared() < h2).count() as u32;
+            }
+        });
+        count >= n
+    }
+
+    /// Density error, kinetic energy, speed and counts.
+    pub fn stats(&self) -> FluidStats {
+        let f = &self.fluid;
+        let n = f.len();
+        let rho0 = self.params.rho0 as f64;
+        let m = self.params.mass as f64;
+        let err = |i: usize| f.rho[i] as f64 / rho0 - 1.0;
+        let denom = n.max(1) as f64;
+        let max_f = |g: &(dyn Fn(usize) -> f64 + Sync)| (0..n).into_par_iter().map(g).reduce(|| 0.0, f64::max);
+        let nan_count = (0..n).into_par_iter().filter(|&i| !f.is_finite_at(i)).count() as u64;
+        FluidStats {
+            mean_density_error: deterministic_sum(n, |i| err(i).abs()) / denom,
+            max_density_error: max_f(&|i| err(i).abs()),
+            mean_compression: deterministic_sum(n, |i| err(i).max(0.0)) / denom,
+            max_compression: max_f(&|i| err(i).max(0.0)),
+            kinetic_energy_j: deterministic_sum(n, |i| 0.5 * m * f.v[i].norm_squared() as f64),
+            max_speed_m_s: self.max_speed() as f64,
+            escaped: self.escaped,
+            nan_count,
+        }
+    }
+}

@@ -1,0 +1,315 @@
+//! The world that steps the fluid: its particles with their sort, neighbour lists,
+//! densities, forces and integration, its boundary, and the fluid's forces on bodies.
+
+use crate::boundary_akinci2012::{BoundaryParticles, BoundarySource};
+use crate::fluid::FluidParticles;
+use crate::grid::{Grid, DROP};
+use crate::kernel::CubicSpline;
+use crate::neighbours::{self, NeighbourLists};
+use crate::time::individual_steps::ParticleSteps;
+use crate::wcsph::{self, WcsphParams};
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+
+/// Grid cells per support radius of the fluid's grid (see [`crate::grid`]).
+pub const GRID_REACH: usize = 2;
+/// Grid cells per support radius of the boundary's grid. Boundary particles lie on
+/// surfaces, so most fluid particles find no boundary cell near them: cells of h
+/// answer that with 9 ranges instead of 25, and take an eighth of the memory
+/// (measured: the two dense grids were an eighth of the peak memory at 1M particles).
+pub const BOUNDARY_GRID_REACH: usize = 1;
+
+/// The whole SPH state: fluid, boundary, grid and neighbour lists.
+#[derive(Debug, Clone)]
+pub struct FluidWorld {
+    pub params: WcsphParams,
+    pub(crate) kernel: CubicSpline,
+    pub fluid: FluidParticles,
+    /// Boundary particles in source order (the coupling moves bodies' ones here).
+    pub boundary_source: BoundarySource,
+    /// The same, sorted by cell for the passes.
+    pub boundary: BoundaryParticles,
+    /// Centre of mass of each body, about which `body_forces` takes torques.
+    pub body_com: Vec<Vec3>,
+    /// Force and torque of the fluid on each body from the last force pass (f64 sums).
+    pub body_forces: Vec<[nalgebra::Vector3<f64>; 2]>,
+    /// Whether each body moves (its force sums must then be complete every step; a
+    /// body not listed counts as moving).
+    pub body_moves: Vec<bool>,
+    pub(crate) grid: Grid,
+    pub lists: NeighbourLists,
+    /// Particles outside `domain_min..domain_max` are removed and counted here.
+    pub domain_min: Vec3,
+    pub domain_max: Vec3,
+    /// Fluid particles removed for leaving the domain.
+    pub escaped: u64,
+    /// Cell keys of the fluid particles for the sort; after it, the buffer through which
+    /// [`FluidParticles::permute`] moves the 4-byte values.
+    keys: Vec<u32>,
+    order: Vec<u32>,
+    /// The buffer through which [`FluidParticles::permute`] moves the 3-vectors under
+    /// individual steps (empty under global steps).
+    vecs: Vec<Vec3>,
+}
+
+impl FluidWorld {
+    /// Builds the world, sorts the particles and computes the first densities.
+    pub fn new(
+        params: WcsphParams,
+        x: Vec<Vec3>,
+        v: Vec<Vec3>,
+        boundary: BoundarySource,
+        domain_min: Vec3,
+        domain_max: Vec3,
+    ) -> FluidWorld {
+        let h = params.h;
+        let kernel = CubicSpline::new(h);
+        let margin = Vec3::repeat(h);
+        let grid = Grid::new(domain_min - margin, domain_max + margin, h, GRID_REACH);
+        let bgrid = Grid::new(domain_min - margin, domain_max + margin, h, BOUNDARY_GRID_REACH);
+        let sorted = BoundaryParticles::sorted(&boundary, bgrid);
+        let bodies = boundary
+            .body
+            .iter()
+            .filter(|&&b| b != crate::boundary_akinci2012::STATIC)
+            .map(|&b| b as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let n = x.len();
+        let fluid = FluidParticles {
+            x,
+            v,
+            a: vec![Vec3::zeros(); n],
+            rho: vec![params.rho0; n],
+            p_rho2: vec![0.0; n],
+            id: (0..n as u32).collect(),
+            steps: None,
+        };
+        let mut w = FluidWorld {
+            params,
+            kernel,
+            fluid,
+            boundary_source: boundary,
+            boundary: sorted,
+            body_com: vec![Vec3::zeros(); bodies],
+            body_forces: vec![[nalgebra::Vector3::zeros(); 2]; bodies],
+            body_moves: vec![true; bodies],
+            grid,
+            lists: NeighbourLists::default(),
+            domain_min,
+            domain_max,
+            escaped: 0,
+            keys: Vec::new(),
+            order: Vec::new(),
+            vecs: Vec::new(),
+        };
+        w.update_neighbours();
+        w.compute_densities();
+        w
+    }
+
+    /// Removes particles that left the domain, sorts the rest by cell and rebuilds the
+    /// neighbour lists.
+    pub fn update_neighbours(&mut self) {
+        self.sort_particles();
+        self.build_lists();
+    }
+
+    /// Neighbour lists of the active particles (all without individual steps), and
+    /// their summed densities; inactive ones get empty lists and keep their density
+    /// (see [`Self::compute_densities`]).
+    pub fn build_lists(&mut self) {
+        let h = self.params.h;
+        let f = &mut self.fluid;
+        let active = f.steps.as_ref().map(|s| &s.active[..]);
+        let density = neighbours::DensitySum {
+            kernel: self.kernel,
+            mass: self.params.mass,
+            psi: &self.boundary.psi,
+            rho: &mut f.rho,
+        };
+        self.lists.build(&f.x, &self.grid, &self.boundary.x, &self.boundary.grid, h, active, Some(density));
+    }
+
+    /// Switches individual time steps on: every particle active and unaged.
+    pub fn enable_individual_steps(&mut self) {
+        self.fluid.steps = Some(ParticleSteps::new(self.fluid.len()));
+    }
+
+    /// Which particles are active in the coming step under individual steps
+    /// ([`ParticleSteps::update_activity`]; particles must be sorted); all of them
+    /// without. Returns the number of active particles.
+    pub fn update_activity(&mut self, cond: &(dyn Fn(Real, Real) -> Real + Sync), all: bool) -> usize {
+        let f = &mut self.fluid;
+        let Some(st) = f.steps.as_mut() else { return f.len() };
+        st.update_activity(&f.x, &f.v, &f.a, &self.grid, &self.boundary, &self.body_moves, cond, all)
+    }
+
+    /// Brings the world up to date after bodies were added, removed or placed by hand
+    /// (between steps): fluid particles for which `remove` holds are taken out (where a
+    /// body was spawned), the per-body arrays are sized to `body_moves` (one entry per
+    /// body), the boundary is re-sorted, and every particle gets a fresh neighbour
+    /// list, density and (under individual steps) a force pass in the coming step.
+    /// Returns the number of fluid particles removed.
+    pub fn edited(&mut self, body_moves: Vec<bool>, remove: &(dyn Fn(&Vec3) -> bool + Sync)) -> usize {
+        let keep: Vec<u32> =
+            (0..self.fluid.len() as u32).into_par_iter().filter(|&i| !remove(&self.fluid.x[i as usize])).collect();
+        let removed = self.fluid.len() - keep.len();
+        if removed > 0 {
+            self.fluid.permute(&keep, &mut self.vecs, &mut self.keys);
+        }
+        let n = body_moves.len();
+        self.body_moves = body_moves;
+        self.body_com.resize(n, Vec3::zeros());
+        self.body_forces.resize(n, [nalgebra::Vector3::zeros(); 2]);
+        self.boundary.resort(&self.boundary_source);
+        self.sort_particles();
+        self.update_activity(&|_, _| 0.0, true);
+        self.build_lists();
+        self.compute_densities();
+        removed
+    }
+
+    /// Removes particles that left the domain and sorts the rest by cell.
+    pub fn sort_particles(&mut self) {
+        let (lo, hi) = (self.domain_min, self.domain_max);
+        let grid = &self.grid;
+        self.fluid
+            .x
+            .par_iter()
+            .map(|p| {
+                let inside = (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]);
+                if inside {
+                    grid.cell_of(p)
+                } else {
+                    DROP
+                }
+            })
+            .collect_into_vec(&mut self.keys);
+        if self.grid.resort(&self.keys, &mut self.order) {
+            self.escaped += (self.fluid.len() - self.order.len()) as u64;
+            self.fluid.permute(&self.order, &mut self.vecs, &mut self.keys);
+        }
+    }
+
+    /// Re-sorts the boundary after the coupling moved bodies' particles in
+    /// `boundary_source`.
+    pub fn rebuild_boundary(&mut self) {
+        assert!(
+            self.boundary_source.x.len() == self.boundary.len(),
+            "the boundary's source was released (no body moves), so it cannot be re-sorted"
+        );
+        self.boundary.resort(&self.boundary_source);
+    }
+
+    /// Frees the boundary's unsorted copy when no body moves (`body_moves`): the sorted
+    /// particles are all the passes read, and the copy is only needed to re-sort
+    /// moving bodies' particles.
+    pub fn release_static_boundary_source(&mut self) {
+        if !self.body_moves.iter().any(|&m| m) {
+            self.boundary_source = BoundarySource::default();
+            self.boundary.release_resort_state();
+        }
+    }
+
+    /// Pressures, and the densities of inactive particles (see
+    /// [`wcsph::compute_densities`]); the active ones were summed by [`Self::build_lists`].
+    pub fn compute_densities(&mut self) {
+        wcsph::compute_densities(&mut self.fluid, self.params);
+    }
+
+    /// Accelerations (see [`wcsph::compute_accelerations`]).
+    pub fn compute_accelerations(&mut self) {
+        let inputs = wcsph::ForceInputs {
+            kernel: self.kernel,
+            params: self.params,
+            lists: &self.lists,
+            boundary: &self.boundary,
+            body_com: &self.body_com,
+        };
+        self.body_forces = wcsph::compute_accelerations(&mut self.fluid, inputs);
+    }
+
+    /// Semi-implicit Euler: v += dt a, then x += dt v.
+    ///
+    /// Under individual steps every particle moves as if it took one step of
+    /// dt' = age + dt from its last force pass with its last acceleration (the paper's
+    /// eq. 20: v = v_last + dt' a, x = x_last + dt' v). Written incrementally, from the
+    /// state at t: v += dt a, x += dt v + age dt a; active particles have age 0 and take
+    /// the plain step.
+    pub fn integrate(&mut self, dt: Real) {
+        let f = &mut self.fluid;
+        let Some(st) = f.steps.as_mut() else {
+            f.v.par_iter_mut().zip(f.x.par_iter_mut()).zip(f.a.par_iter()).for_each(|((v, x), a)| {
+                *v += a * dt;
+                *x += *v * dt;
+            });
+            return;
+        };
+        st.integrate(&mut f.x, &mut f.v, &f.a, dt);
+    }
+
+    /// Multiplies every velocity by `factor` (damping while settling).
+    pub fn scale_velocities(&mut self, factor: Real) {
+        self.fluid.v.par_iter_mut().for_each(|v| *v *= factor);
+    }
+
+    /// Largest particle speed (exact for any thread count: max is associative).
+    pub fn max_speed(&self) -> Real {
+        self.fluid.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, Real::max)
+    }
+
+    /// Largest acceleration magnitude from the last force pass; NaN if any
+    /// acceleration is NaN (`Real::max` would skip it), so one pass also tells
+    /// whether [`Self::first_non_finite_accel`] needs to look.
+    pub fn max_accel(&self) -> Real {
+        let nan_max = |a: Real, b: Real| if a.is_nan() || b.is_nan() { Real::NAN } else { a.max(b) };
+        self.fluid.a.par_iter().map(|a| a.norm()).reduce(|| 0.0, nan_max)
+    }
+
+    /// Largest speed after a step of `dt` with the current accelerations.
+    pub fn max_speed_after(&self, dt: Real) -> Real {
+        let f = &self.fluid;
+        f.v.par_iter().zip(&f.a).map(|(v, a)| (v + a * dt).norm()).reduce(|| 0.0, Real::max)
+    }
+
+    /// Index of a particle with a non-finite acceleration, if any.
+    pub fn first_non_finite_accel(&self) -> Option<usize> {
+        self.fluid.a.par_iter().position_first(|a| !a.iter().all(|c| c.is_finite()))
+    }
+
+    /// Largest compression rho / rho0 - 1 (NaN if any density is NaN) and the density
+    /// that has it. Densities below rest are the free surface's kernel deficit, not an
+    /// error.
+    pub fn max_compression(&self) -> (f64, f64) {
+        let rho0 = self.params.rho0 as f64;
+        self.fluid.rho.par_iter().map(|&r| (r as f64 / rho0 - 1.0, r as f64)).reduce(
+            || (0.0, rho0),
+            |a, b| {
+                if a.0.is_nan() {
+                    a
+                } else if b.0.is_nan() || b.0 > a.0 {
+                    b
+                } else {
+                    a
+                }
+            },
+        )
+    }
+
+    /// Index of a particle with a non-finite position, velocity or density, if any.
+    pub fn first_non_finite(&self) -> Option<usize> {
+        (0..self.fluid.len()).into_par_iter().find_first(|&i| !self.fluid.is_finite_at(i))
+    }
+}
+
+/// Sums `f(i)` over `0..n` in fixed chunks so the result does not depend on the
+/// thread count (floating-point addition is not associative).
+pub fn deterministic_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    const CHUNK: usize = 4096;
+    let parts: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
+        .collect();
+    parts.iter().sum()
+}

@@ -1,0 +1,168 @@
+//! How the physics thread answers each [`Command`], between two steps.
+
+use super::command::{Command, ResetScope, Spawned, StepError, TransitionError};
+use super::{Physics, RunState};
+use crate::params::ParamValue;
+use fluidrig_sim::entities::EditError;
+use fluidrig_sim::scene::{Body, Scene};
+use fluidrig_sim::sim::Simulation;
+
+impl Physics {
+    /// Runs one command and sends its answer (a front end that stopped waiting is no
+    /// error).
+    pub fn handle(&mut self, c: Command) {
+        match c {
+            Command::Spawn { body, allow_renaming, reply } => {
+                let _ = reply.send(self.spawn(body, allow_renaming));
+            }
+            Command::Delete { name, reply } => {
+                let r = self.sim.delete(&name);
+                if r.is_ok() {
+                    self.bodies_changed();
+                    self.publish();
+                }
+                let _ = reply.send(r);
+            }
+            Command::Entities { reply } => {
+                let _ = reply.send(self.sim.entities());
+            }
+            Command::EntityState { name, reply } => {
+                let _ = reply.send(self.sim.entity_state(&name).map(|s| (self.sim.t, s)));
+            }
+            Command::SetEntityState { name, pose, linear, angular, reply } => {
+                let r = self.sim.set_entity_state(&name, &pose, linear, angular);
+                if r.is_ok() {
+                    self.bodies_changed();
+                    self.publish();
+                }
+                let _ = reply.send(r);
+            }
+            Command::Reset { scope, reply } => {
+                let _ = reply.send(self.reset(scope));
+            }
+            Command::Step { steps, reply } => {
+                let _ = reply.send(self.step_paused(steps));
+            }
+            Command::RunState { reply } => {
+                let _ = reply.send(self.state);
+            }
+            Command::SetRunState { to, reply } => {
+                let _ = reply.send(self.transition(to));
+            }
+            Command::Pause { paused, reply } => {
+                let was = self.state;
+                let to = if paused { RunState::Paused } else { RunState::Playing };
+                self.set_state(to);
+                let _ = reply.send((was, to));
+            }
+            Command::SetParameter { name, value, reply } => {
+                let _ = reply.send(self.set_parameter(&name, &value));
+            }
+            Command::Quit => self.quit = true,
+        }
+    }
+
+    /// Adds a body (renamed `NAME_k` when asked to and its name is empty or taken).
+    fn spawn(&mut self, mut body: Body, allow_renaming: bool) -> Result<Spawned, EditError> {
+        let taken: Vec<String> = self.sim.entities().into_iter().map(|e| e.name).collect();
+        if allow_renaming && (body.name.is_empty() || taken.contains(&body.name)) {
+            let base = if body.name.is_empty() { "entity".to_string() } else { body.name.clone() };
+            body.name = (1..).map(|k| format!("{base}_{k}")).find(|n| !taken.contains(n)).unwrap_or(base);
+        }
+        let name = body.name.clone();
+        let displaced = self.sim.spawn(body)?;
+        if displaced > 0 {
+            eprintln!("fluidrig: spawned `{name}`; {displaced} fluid particles made way");
+        }
+        self.bodies_changed();
+        self.publish();
+        Ok(Spawned { name, displaced })
+    }
+
+    /// Resets what `scope` covers: the state is rebuilt from the scene (keeping the
+    /// spawned entities unless they are in scope too), or only time and entities change.
+    pub fn reset(&mut self, scope: ResetScope) -> Result<(), String> {
+        let keep_spawned = !scope.spawned;
+        if scope.state {
+            let mut sim = Simulation::new_editable(&self.scene).map_err(|e| e.to_string())?;
+            if keep_spawned {
+                for b in self.sim.spawned.clone() {
+                    sim.spawn(b).map_err(|e| e.to_string())?;
+                }
+            }
+            if !scope.time {
+                sim.t = self.sim.t;
+                sim.steps = self.sim.steps;
+            }
+            self.replace(sim);
+        } else {
+            if !keep_spawned {
+                for b in self.sim.spawned.clone() {
+                    self.sim.delete(&b.name).map_err(|e| e.to_string())?;
+                }
+            }
+            if scope.time {
+                self.sim.t = 0.0;
+                self.sim.steps = 0;
+            }
+            self.bodies_changed();
+            self.restart_pacing();
+            self.rewind_frames();
+            self.publish();
+        }
+        self.last_error = None;
+        Ok(())
+    }
+
+    /// `steps` steps while paused, then a frame.
+    fn step_paused(&mut self, steps: u64) -> Result<(), StepError> {
+        if self.state != RunState::Paused {
+            return Err(StepError::NotPaused(self.state));
+        }
+        if steps == 0 {
+            return Err(StepError::Zero);
+        }
+        for k in 0..steps {
+            if let Err(e) = self.step() {
+                self.publish();
+                return Err(StepError::Failed { step: k + 1, of: steps, cause: e.to_string() });
+            }
+        }
+        self.publish();
+        Ok(())
+    }
+
+    /// Play, pause or stop (stopping resets everything).
+    fn transition(&mut self, to: RunState) -> Result<(), TransitionError> {
+        if to == self.state {
+            return Err(TransitionError::AlreadyThere(to));
+        }
+        if to == RunState::Stopped {
+            self.reset(ResetScope::ALL).map_err(TransitionError::ResetFailed)?;
+        }
+        self.set_state(to);
+        Ok(())
+    }
+
+    /// Applies a node parameter; a new scene is loaded and replaces the simulation.
+    fn set_parameter(&mut self, name: &str, v: &ParamValue) -> Result<(), String> {
+        // ros2-client runs the set action for every declared parameter when the node
+        // starts: a value the node already has changes nothing (the scene is not built
+        // twice).
+        if self.config.value(name) == *v {
+            return Ok(());
+        }
+        let mut c = self.config.clone();
+        c.set(name, v).map_err(|e| e.to_string())?;
+        if name == "scene" {
+            let scene = Scene::load(&c.scene).map_err(|e| e.to_string())?;
+            let sim = Simulation::new_editable(&scene).map_err(|e| e.to_string())?;
+            self.scene = scene;
+            self.replace(sim);
+        }
+        self.config = c;
+        self.restart_pacing();
+        self.regrid_frames();
+        Ok(())
+    }
+}

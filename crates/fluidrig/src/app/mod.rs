@@ -1,0 +1,281 @@
+//! The physics thread of the node: it owns the [`Simulation`], steps it (paced to the
+//! wall clock by `real_time_factor`), answers the commands the ROS side sends between steps ([`command`]),
+//! and hands frames (an `Arc<Snapshot>` each) to the ROS side and the recorder, which
+//! make their messages from them on their own threads. Nothing here waits on ROS: a
+//! frame the ROS thread has not taken yet is dropped (and counted), never queued
+//! without bound.
+
+pub mod answers;
+pub mod command;
+
+use crate::msgs::cloud::CloudLayout;
+use crate::params::Config;
+use command::Command;
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::{SimError, Simulation};
+use fluidrig_sim::snapshot::Snapshot;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Play, pause or stop (`simulation_interfaces/SimulationState` numbering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunState {
+    Stopped,
+    Playing,
+    Paused,
+}
+
+impl RunState {
+    /// The state's word in messages.
+    pub fn word(self) -> &'static str {
+        match self {
+            RunState::Stopped => "stopped",
+            RunState::Playing => "playing",
+            RunState::Paused => "paused",
+        }
+    }
+
+    /// `simulation_interfaces/SimulationState` number.
+    pub fn code(self) -> u8 {
+        match self {
+            RunState::Stopped => 0,
+            RunState::Playing => 1,
+            RunState::Paused => 2,
+        }
+    }
+}
+
+/// What the ROS side publishes at one instant.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// The state; its fluid only when the cloud has subscribers or a recorder runs.
+    pub(crate) snapshot: Arc<Snapshot>,
+    /// The set of bodies or a static body's pose changed since the last frame the ROS
+    /// side took (`/tf_static` is sent again).
+    pub(crate) bodies_changed: bool,
+    /// How its clouds are packed, with the world frame: the node's parameters when the
+    /// snapshot was taken.
+    pub(crate) layout: CloudLayout,
+}
+
+/// The first time on the grid k / rate after `t` (a frame time reached within rounding,
+/// t summing many steps, counts as passed).
+pub fn next_frame_time(t: f64, rate: f64) -> f64 {
+    let period = 1.0 / rate;
+    ((t / period + 1e-6).floor() + 1.0) * period
+}
+
+/// Whether a frame due at `next` is due at time `t`.
+pub fn frame_due(t: f64, next: f64, rate: f64) -> bool {
+    t >= next - 1e-6 / rate
+}
+
+/// The physics thread's state.
+pub struct Physics {
+    pub(crate) sim: Simulation,
+    /// The scene as loaded (resets rebuild from it).
+    pub(crate) scene: Scene,
+    pub(crate) state: RunState,
+    /// The node's parameters (publish rate, pacing, cloud layout).
+    pub(crate) config: Config,
+    /// The last run error (a blow-up pauses the run).
+    pub(crate) last_error: Option<String>,
+    pub(crate) quit: bool,
+    next_frame: f64,
+    bodies_changed: bool,
+    /// Wall clock and simulated time when pacing last restarted.
+    pace_origin: (Instant, f64),
+    frames: async_channel::Sender<Frame>,
+    /// Set by the ROS side when the cloud has subscribers.
+    pub(crate) want_cloud: Arc<AtomicBool>,
+    /// Frames dropped because the ROS side was still busy with earlier ones.
+    pub(crate) dropped: Arc<AtomicU64>,
+    /// Frames offered to the ROS side.
+    pub(crate) offered: Arc<AtomicU64>,
+    /// For the throughput benchmark: while not playing, offer the current frame again
+    /// this many times per wall second.
+    pub(crate) republish_hz: Option<f64>,
+    /// Where frames are recorded (`run --record`).
+    pub(crate) recorder: Option<crate::record::Recorder>,
+}
+
+impl Physics {
+    pub fn new(
+        sim: Simulation,
+        scene: Scene,
+        state: RunState,
+        config: Config,
+        frames: async_channel::Sender<Frame>,
+        want_cloud: Arc<AtomicBool>,
+    ) -> Physics {
+        let t = sim.t;
+        Physics {
+            sim,
+            scene,
+            state,
+            config,
+            last_error: None,
+            quit: false,
+            next_frame: t,
+            bodies_changed: true,
+            pace_origin: (Instant::now(), t),
+            frames,
+            want_cloud,
+            dropped: Arc::new(AtomicU64::new(0)),
+            offered: Arc::new(AtomicU64::new(0)),
+            republish_hz: None,
+            recorder: None,
+        }
+    }
+
+    /// Switches play, pause and stop; pacing restarts from now, and a frame shows the
+    /// time it happened at (a paused clock reads the time of the pause).
+    pub fn set_state(&mut self, s: RunState) {
+        self.state = s;
+        self.restart_pacing();
+        self.publish();
+    }
+
+    pub fn restart_pacing(&mut self) {
+        self.pace_origin = (Instant::now(), self.sim.t);
+    }
+
+    /// The next frame is due now (after a reset of time or a new publish rate).
+    pub fn rewind_frames(&mut self) {
+        self.next_frame = self.sim.t;
+    }
+
+    /// The next frame on the grid k / publish_rate after now (a new rate).
+    pub fn regrid_frames(&mut self) {
+        self.next_frame = next_frame_time(self.sim.t, self.config.publish_rate);
+    }
+
+    /// Marks the bodies as changed (spawn, delete, reset, a body placed).
+    pub fn bodies_changed(&mut self) {
+        self.bodies_changed = true;
+    }
+
+    /// Replaces the simulation (a reset or a new scene) and publishes its first frame.
+    pub fn replace(&mut self, sim: Simulation) {
+        self.sim = sim;
+        self.next_frame = self.sim.t;
+        self.bodies_changed = true;
+        self.restart_pacing();
+        self.publish();
+    }
+
+    /// One step; a blow-up pauses the run and is kept in `last_error`.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        match self.sim.step(f64::INFINITY) {
+            Ok(_) => Ok(()),
+            Err(e) => {
+                self.last_error = Some(e.to_string());
+                self.state = RunState::Paused;
+                Err(e)
+            }
+        }
+    }
+
+    /// Builds a frame of the current state and offers it to the ROS side.
+    pub fn publish(&mut self) {
+        let clouds = self.want_cloud.load(Ordering::Relaxed) || self.recorder.is_some();
+        let fields = clouds.then_some(self.config.point_fields.as_slice());
+        let frame = Frame {
+            snapshot: Arc::new(Snapshot::capture(&self.sim, fields)),
+            bodies_changed: self.bodies_changed,
+            layout: self.config.layout(),
+        };
+        // Every frame is recorded, whether or not the ROS side keeps up.
+        if self.recorder.as_ref().is_some_and(|r| !r.record(&frame.snapshot, &frame.layout, frame.bodies_changed)) {
+            if let Some(Err(e)) = self.recorder.take().map(|r| r.finish()) {
+                eprintln!("fluidrig: error: recording stopped, the node goes on: {e}");
+            }
+        }
+        self.offered.fetch_add(1, Ordering::Relaxed);
+        match self.frames.try_send(frame) {
+            Ok(()) => self.bodies_changed = false,
+            Err(async_channel::TrySendError::Full(_)) => {
+                self.dropped.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(async_channel::TrySendError::Closed(_)) => self.quit = true,
+        }
+        self.regrid_frames();
+    }
+
+    /// Runs until [`Command::Quit`] or until the front end or the ROS side goes away,
+    /// then closes the recording.
+    pub fn run(mut self, commands: Receiver<Command>) {
+        self.serve(commands);
+        if let Some(r) = self.recorder.take() {
+            match r.finish() {
+                Ok(summary) => eprintln!("fluidrig: {summary}"),
+                Err(e) => eprintln!("fluidrig: error: recording: {e}"),
+            }
+        }
+    }
+
+    fn serve(&mut self, commands: Receiver<Command>) {
+        self.publish();
+        let mut next_republish = Instant::now();
+        loop {
+            let playing = self.state == RunState::Playing;
+            // Paused: wait for a command, waking now and then to notice a closed queue
+            // (and to offer the frame again for the throughput benchmark).
+            let first = if playing {
+                match commands.try_recv() {
+                    Ok(c) => Some(c),
+                    Err(TryRecvError::Empty) => None,
+                    Err(TryRecvError::Disconnected) => return,
+                }
+            } else {
+                let wait = match self.republish_hz {
+                    Some(_) => next_republish.saturating_duration_since(Instant::now()),
+                    None => Duration::from_millis(200),
+                };
+                match commands.recv_timeout(wait) {
+                    Ok(c) => Some(c),
+                    Err(RecvTimeoutError::Timeout) => {
+                        if let Some(hz) = self.republish_hz {
+                            next_republish += Duration::from_secs_f64(1.0 / hz);
+                            self.publish();
+                        }
+                        None
+                    }
+                    Err(RecvTimeoutError::Disconnected) => return,
+                }
+            };
+            if let Some(c) = first {
+                self.handle(c);
+                while let Ok(c) = commands.try_recv() {
+                    self.handle(c);
+                }
+            }
+            if self.quit {
+                return;
+            }
+            if self.state != RunState::Playing {
+                continue;
+            }
+            let rtf = self.config.real_time_factor;
+            if rtf > 0.0 {
+                let (wall0, t0) = self.pace_origin;
+                let due = wall0 + Duration::from_secs_f64(((self.sim.t - t0) / rtf).max(0.0));
+                let now = Instant::now();
+                if due > now {
+                    // Ahead of the wall clock: wait in slices so commands are still served.
+                    std::thread::sleep((due - now).min(Duration::from_millis(20)));
+                    continue;
+                }
+            }
+            if self.step().is_err() {
+                self.publish();
+                continue;
+            }
+            if frame_due(self.sim.t, self.next_frame, self.config.publish_rate) {
+                self.publish();
+            }
+        }
+    }
+}

@@ -1,0 +1,208 @@
+//! Recording and playback (issue 7): rosbag2 directories with one MCAP file, written
+//! from frames on a thread of their own, and read back for `fluidrig replay`.
+//!
+//! The recorder takes the snapshots the physics produces (the node's or `simulate`'s),
+//! turns them into the node's messages ([`crate::msgs::topics::FrameMessages`]) on its
+//! own thread, and
+//! serialises them with the node's CDR serializer: a bag holds the bytes the node
+//! publishes. Log times are simulated time; when the node's time is reset, later frames
+//! are logged after the earlier ones (the bag's timeline never runs backwards, the
+//! messages keep the stamps they were published with).
+
+pub mod bag;
+pub mod msgdef;
+pub mod read;
+pub mod reindex;
+
+use crate::msgs::cloud::{CloudLayout, Time};
+use crate::msgs::topics::{FrameMessages, Topic};
+use bag::{BagError, BagStats, BagWriter, ChunkCompression, TopicInfo};
+use fluidrig_sim::snapshot::Snapshot;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Frames waiting for the writer before the physics waits for it.
+const QUEUE: usize = 8;
+
+/// What to record and how.
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    pub(crate) dir: PathBuf,
+    pub(crate) compression: ChunkCompression,
+    /// Each topic's resolved name (namespace and remaps applied), in [`Topic::ALL`] order.
+    pub(crate) names: Vec<String>,
+    pub(crate) cloud_best_effort: bool,
+    /// Written to `metadata.yaml`'s `custom_data`.
+    pub(crate) custom_data: BTreeMap<String, String>,
+}
+
+impl RecordOptions {
+    /// The node's topics under their default names.
+    pub fn new(dir: &Path, compression: ChunkCompression) -> RecordOptions {
+        RecordOptions {
+            dir: dir.to_path_buf(),
+            compression,
+            names: Topic::ALL
+                .iter()
+                .map(|t| if t.name().starts_with('/') { t.name().to_string() } else { format!("/{}", t.name()) })
+                .collect(),
+            cloud_best_effort: false,
+            custom_data: BTreeMap::new(),
+        }
+    }
+}
+
+/// A finished recording.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub(crate) dir: PathBuf,
+    pub frames: u64,
+    pub(crate) stats: BagStats,
+    /// Wall time the physics spent waiting for the writer (queue full).
+    pub(crate) physics_waited_s: f64,
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let per_frame = if self.frames > 0 { self.stats.file_bytes as f64 / self.frames as f64 } else { 0.0 };
+        write!(
+            f,
+            "recorded {} frames ({} messages, {:.1} s of simulated time) to {}: {:.2} MB on disk \
+             ({:.0} bytes per frame, {:.2} MB before compression), {} chunks; the physics waited {:.2} s for the writer",
+            self.frames,
+            self.stats.messages,
+            (self.stats.end_ns.saturating_sub(self.stats.start_ns.unwrap_or(0))) as f64 * 1e-9,
+            self.dir.display(),
+            self.stats.file_bytes as f64 / 1e6,
+            per_frame,
+            self.stats.payload_bytes as f64 / 1e6,
+            self.stats.chunks,
+            self.physics_waited_s
+        )
+    }
+}
+
+/// One frame to write: the state, how its clouds are packed (the frame id is the world
+/// frame), and whether `/tf_static` is due.
+struct Entry {
+    snapshot: Arc<Snapshot>,
+    layout: CloudLayout,
+    bodies_changed: bool,
+}
+
+/// The writer thread and the queue to it.
+pub struct Recorder {
+    tx: Option<SyncSender<Entry>>,
+    thread: Option<JoinHandle<Result<(u64, BagStats), BagError>>>,
+    dir: PathBuf,
+    waited: std::cell::Cell<Duration>,
+}
+
+impl Recorder {
+    /// Creates the bag (errors such as an existing directory come back here, before any
+    /// simulation) and starts the writer thread.
+    pub fn start(opts: RecordOptions) -> Result<Recorder, BagError> {
+        let topics = Topic::ALL
+            .iter()
+            .zip(&opts.names)
+            .map(|(t, name)| TopicInfo::new(name, &t.ros_type(), t.qos(opts.cloud_best_effort)))
+            .collect();
+        let mut custom = opts.custom_data.clone();
+        custom.insert("recorded_by".into(), format!("fluidrig {}", env!("CARGO_PKG_VERSION")));
+        custom.insert("log_time".into(), "simulated time".into());
+        let writer = BagWriter::create(&opts.dir, topics, opts.compression, custom)?;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Entry>(QUEUE);
+        let thread = std::thread::Builder::new()
+            .name("recorder".into())
+            .spawn(move || write_frames(writer, rx))
+            .map_err(|e| BagError::Io { path: opts.dir.clone(), source: e })?;
+        Ok(Recorder { tx: Some(tx), thread: Some(thread), dir: opts.dir, waited: Default::default() })
+    }
+
+    /// Queues the snapshot (shared, not copied) with the layout of its clouds and
+    /// whether the set of bodies changed; waits only when the writer is [`QUEUE`] frames
+    /// behind. False when the writer has stopped (its error comes from
+    /// [`Recorder::finish`]).
+    pub fn record(&self, snapshot: &Arc<Snapshot>, layout: &CloudLayout, bodies_changed: bool) -> bool {
+        let Some(tx) = &self.tx else { return false };
+        let entry = Entry { snapshot: snapshot.clone(), layout: layout.clone(), bodies_changed };
+        match tx.try_send(entry) {
+            Ok(()) => true,
+            Err(TrySendError::Full(f)) => {
+                let t0 = Instant::now();
+                let ok = tx.send(f).is_ok();
+                self.waited.set(self.waited.get() + t0.elapsed());
+                ok
+            }
+            Err(TrySendError::Disconnected(_)) => false,
+        }
+    }
+
+    /// Writes what is queued, closes the bag and says what it holds.
+    pub fn finish(mut self) -> Result<Summary, BagError> {
+        self.tx = None;
+        let (frames, stats) = match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r?,
+            _ => return Err(BagError::Input("the recorder thread panicked".into())),
+        };
+        Ok(Summary { dir: self.dir.clone(), frames, stats, physics_waited_s: self.waited.get().as_secs_f64() })
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        // Dropped without finish (an error path): still close the bag properly.
+        self.tx = None;
+        if let Some(t) = self.thread.take() {
+            if let Ok(Err(e)) = t.join() {
+                eprintln!("fluidrig: recording {}: {e}", self.dir.display());
+            }
+        }
+    }
+}
+
+/// The writer thread: frames to messages to the bag, chunks closed by size and time.
+fn write_frames(mut w: BagWriter, rx: Receiver<Entry>) -> Result<(u64, BagStats), BagError> {
+    let index = |t: Topic| Topic::ALL.iter().position(|&a| a == t).unwrap_or(0);
+    let (mut frames, mut offset, mut last) = (0u64, 0u64, 0u64);
+    let result = loop {
+        match rx.recv_timeout(Duration::from_secs_f64(bag::CHUNK_SECONDS / 4.0)) {
+            Ok(Entry { snapshot, layout, bodies_changed }) => {
+                // The published stamp's nanoseconds (its rounding).
+                let stamp = Time::from_secs(snapshot.t).nanos();
+                if stamp + offset < last {
+                    // Time was reset: continue the timeline where it was.
+                    offset = last - stamp;
+                }
+                let log = stamp + offset;
+                last = log;
+                let frame = FrameMessages::of(&snapshot, Some(&layout), &layout.frame_id, bodies_changed);
+                let messages = frame.serialized().map_err(BagError::Input);
+                let written = messages.and_then(|m| m.iter().try_for_each(|(t, bytes)| w.write(index(*t), log, bytes)));
+                if let Err(e) = written.and_then(|()| w.tick()) {
+                    break Err(e);
+                }
+                frames += 1;
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                if let Err(e) = w.tick() {
+                    break Err(e);
+                }
+            }
+            Err(RecvTimeoutError::Disconnected) => break Ok(()),
+        }
+    };
+    match result {
+        Ok(()) => Ok((frames, w.finish()?)),
+        Err(e) => {
+            eprintln!("fluidrig: recording to {} stopped: {e}", w.dir().display());
+            // Keep what was written readable.
+            let _ = w.finish();
+            Err(e)
+        }
+    }
+}

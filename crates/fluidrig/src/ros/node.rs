@@ -1,0 +1,260 @@
+//! `fluidrig run`: the ROS 2 node (ros2-client over RustDDS, no ROS install). Wiring
+//! only: parameters ([`super::params`]), publishers, services ([`super::services`]) and
+//! the physics thread ([`crate::app`]).
+//!
+//! Two threads. The physics thread owns the simulation and never waits on ROS. This
+//! thread runs ros2-client's spinner (discovery, parameter services) and everything else
+//! as async tasks on one executor: it publishes the frames the physics thread hands
+//! over (messages made here from their snapshots), and turns service calls and
+//! parameter changes into commands for the physics thread, answering each call with
+//! the command's answer.
+
+use super::args::RosArgs;
+use super::dds::{create_publisher, ros_context};
+use super::services::{Servers, Services};
+use crate::app::command::{self, Command, Handle};
+use crate::app::{Frame, Physics, RunState};
+use crate::error::input_error;
+use crate::msgs::cloud::PointCloud2;
+use crate::msgs::topics::{FrameMessages, Qos, Topic};
+use crate::msgs::{Clock, PoseArray, TfMessage};
+use crate::params::{default_scene, Config, ParamValue, PARAMETERS};
+use crate::record::bag::{BagError, ChunkCompression};
+use crate::record::{RecordOptions, Recorder};
+use anyhow::{anyhow, Context as _};
+use fluidrig_sim::scene::Scene;
+use fluidrig_sim::sim::Simulation;
+use futures::FutureExt;
+use ros2_client::{Name, Node, NodeName, Publisher};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The node's default name.
+pub const NODE_NAME: &str = "fluidrig";
+
+/// The node's configuration from `--ros-args` (unknown parameters are warned about),
+/// with the scene given on the command line, if any.
+fn configure(ros: &RosArgs, scene_arg: Option<PathBuf>) -> anyhow::Result<Config> {
+    let mut config = Config::defaults(default_scene());
+    for (name, v) in &ros.params {
+        if PARAMETERS.contains(&name.as_str()) {
+            config.set(name, v).map_err(|e| input_error(e.to_string()))?;
+        } else {
+            eprintln!(
+                "fluidrig: warning: ignoring unknown parameter `{name}` (the node has {})",
+                PARAMETERS.join(", ")
+            );
+        }
+    }
+    if let Some(s) = scene_arg {
+        config.scene = s;
+    }
+    Ok(config)
+}
+
+/// The publishers of the node's topics.
+struct Publishers {
+    cloud: Publisher<PointCloud2>,
+    poses: Publisher<PoseArray>,
+    tf: Publisher<TfMessage>,
+    tf_static: Publisher<TfMessage>,
+    clock: Publisher<Clock>,
+}
+
+impl Publishers {
+    fn create(node: &mut Node, ros: &RosArgs, node_name: &str, best_effort: bool) -> anyhow::Result<Publishers> {
+        let make = |t: Topic| -> (String, (&'static str, &'static str), Qos) {
+            (ros.resolve(t.name(), node_name), t.type_parts(), t.qos(best_effort))
+        };
+        let (n, ty, q) = make(Topic::Cloud);
+        let cloud = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::Poses);
+        let poses = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::Tf);
+        let tf = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::TfStatic);
+        let tf_static = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::Clock);
+        let clock = create_publisher(node, &n, ty, q)?;
+        Ok(Publishers { cloud, poses, tf, tf_static, clock })
+    }
+
+    /// Publishes one frame; its clouds are packed only when someone subscribes to them.
+    /// Returns the clouds sent.
+    fn publish(&self, node: &Node, f: &Frame, want_cloud: &AtomicBool) -> u64 {
+        let subscribed = self.cloud.get_subscription_count(node) > 0;
+        want_cloud.store(subscribed, Ordering::Relaxed);
+        let m = FrameMessages::of(&f.snapshot, subscribed.then_some(&f.layout), &f.layout.frame_id, f.bodies_changed);
+        let mut sent = 0;
+        for c in m.clouds {
+            match self.cloud.publish(c) {
+                Ok(()) => sent += 1,
+                Err(e) => eprintln!("fluidrig: fluid/particles: {e:?}"),
+            }
+        }
+        let _ = self.poses.publish(m.poses);
+        if let Some(tf) = m.tf {
+            let _ = self.tf.publish(tf);
+        }
+        if let Some(tf) = m.tf_static {
+            let _ = self.tf_static.publish(tf);
+        }
+        let _ = self.clock.publish(m.clock);
+        sent
+    }
+}
+
+/// The physics thread, started; its counters stay readable here.
+struct PhysicsThread {
+    thread: std::thread::JoinHandle<()>,
+    dropped: Arc<AtomicU64>,
+    offered: Arc<AtomicU64>,
+}
+
+/// The recording `run --record` asked for, started before the simulation runs.
+fn start_recorder(
+    (dir, compression): (PathBuf, ChunkCompression),
+    config: &Config,
+    names: Vec<String>,
+    node: &Node,
+) -> anyhow::Result<Recorder> {
+    let mut opts = RecordOptions::new(&dir, compression);
+    opts.names = names;
+    opts.cloud_best_effort = config.best_effort;
+    opts.custom_data.insert("scene".into(), config.scene.display().to_string());
+    opts.custom_data.insert("node".into(), node.fully_qualified_name());
+    let r = Recorder::start(opts).map_err(|e| match e {
+        BagError::Input(m) => input_error(m),
+        e => e.into(),
+    })?;
+    eprintln!("fluidrig: recording to {}", dir.display());
+    Ok(r)
+}
+
+/// Runs the node until SIGINT, SIGTERM or SetSimulationState(QUITTING).
+pub fn run(
+    scene_arg: Option<PathBuf>,
+    ros_args: &[String],
+    threads: Option<usize>,
+    republish_hz: Option<f64>,
+    record: Option<(PathBuf, ChunkCompression)>,
+) -> anyhow::Result<()> {
+    let ros = RosArgs::parse(ros_args, NODE_NAME).map_err(|e| input_error(e.to_string()))?;
+    let node_name = ros.node_name.clone().unwrap_or_else(|| NODE_NAME.to_string());
+    let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let config = configure(&ros, scene_arg)?;
+    let scene = Scene::load(&config.scene)?;
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    let sim = pool.install(|| Simulation::new_editable(&scene))?;
+    eprintln!(
+        "fluidrig: scene `{}`: {} fluid particles, {} bodies",
+        scene.name,
+        sim.world.fluid.len(),
+        sim.entities().len()
+    );
+
+    let (ctx, domain) = ros_context()?;
+    let (param_tx, param_rx) = async_channel::unbounded::<(String, ParamValue)>();
+    let mut node = ctx
+        .new_node(
+            NodeName::new(&namespace, &node_name).map_err(|e| input_error(format!("node name: {e:?}")))?,
+            super::params::declare(&config, param_tx),
+        )
+        .map_err(|e| anyhow!("cannot create the node: {e:?}"))?;
+    let name_of = |rel: &str| -> anyhow::Result<Name> {
+        let full = ros.resolve(rel, &node_name);
+        Name::parse(&full).map_err(|e| anyhow!("topic or service name `{full}`: {e:?}"))
+    };
+    let publishers = Publishers::create(&mut node, &ros, &node_name, config.best_effort)?;
+    let servers = Servers::create(&mut node, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
+    let spinner = node.spinner().map_err(|e| anyhow!("cannot start the node's spinner: {e:?}"))?;
+
+    let (frames_tx, frames_rx) = async_channel::bounded::<Frame>(2);
+    let want_cloud = Arc::new(AtomicBool::new(false));
+    let state = if config.start_paused { RunState::Paused } else { RunState::Playing };
+    let mut physics = Physics::new(sim, scene, state, config.clone(), frames_tx, want_cloud.clone());
+    physics.republish_hz = republish_hz;
+    if let Some(r) = record {
+        let names = Topic::ALL.iter().map(|t| ros.resolve(t.name(), &node_name)).collect();
+        physics.recorder = Some(start_recorder(r, &config, names, &node)?);
+    }
+    let (dropped, offered) = (physics.dropped.clone(), physics.offered.clone());
+    let (handle, commands) = command::queue();
+    let thread = std::thread::Builder::new()
+        .name("physics".into())
+        .spawn(move || pool.install(move || physics.run(commands)))
+        .context("cannot start the physics thread")?;
+    let physics = PhysicsThread { thread, dropped, offered };
+
+    let (stop_tx, stop_rx) = async_channel::bounded::<&'static str>(4);
+    {
+        let stop_tx = stop_tx.clone();
+        ctrlc::set_handler(move || {
+            let _ = stop_tx.try_send("signal");
+        })
+        .context("cannot install the SIGINT/SIGTERM handler")?;
+    }
+    eprintln!(
+        "fluidrig: node {} on ROS domain {domain}; {}",
+        node.fully_qualified_name(),
+        if config.start_paused { "paused" } else { "playing" }
+    );
+
+    // The world frame for service requests (frames carry the physics thread's own).
+    let world = Arc::new(Mutex::new(config.world_frame.clone()));
+    let services = Services { physics: handle.clone(), world: world.clone(), stop: stop_tx };
+    let clouds_sent = AtomicU64::new(0);
+    let frames_task = async {
+        while let Ok(f) = frames_rx.recv().await {
+            clouds_sent.fetch_add(publishers.publish(&node, &f, &want_cloud), Ordering::Relaxed);
+        }
+    };
+    let params_task = apply_parameters(&handle, param_rx, &world);
+    let why = futures::executor::block_on(async {
+        futures::select! {
+            r = spinner.spin().fuse() => format!("the spinner stopped ({r:?})"),
+            why = stop_rx.recv().fuse() => why.unwrap_or("stop").to_string(),
+            _ = frames_task.fuse() => "the physics thread stopped".to_string(),
+            _ = params_task.fuse() => "parameters closed".to_string(),
+            _ = servers.serve(&services).fuse() => "services closed".to_string(),
+        }
+    });
+    eprintln!("fluidrig: shutting down ({why})");
+    let _ = handle.send(Command::Quit);
+    drop((handle, services));
+    let _ = physics.thread.join();
+    eprintln!(
+        "fluidrig: {} frames offered, {} dropped because publishing lagged behind the physics, {} cloud messages sent",
+        physics.offered.load(Ordering::Relaxed),
+        physics.dropped.load(Ordering::Relaxed),
+        clouds_sent.load(Ordering::Relaxed)
+    );
+    Ok(())
+}
+
+/// Hands each accepted parameter change to the physics thread (the world frame of
+/// service requests is kept here too).
+async fn apply_parameters(
+    handle: &Handle,
+    changes: async_channel::Receiver<(String, ParamValue)>,
+    world: &Mutex<String>,
+) {
+    while let Ok((name, value)) = changes.recv().await {
+        if let ("world_frame", ParamValue::String(s)) = (name.as_str(), &value) {
+            if let Ok(mut w) = world.lock() {
+                *w = s.clone();
+            }
+        }
+        match handle.ask(|reply| Command::SetParameter { name, value, reply }).await {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => eprintln!("fluidrig: parameter change not applied: {e}"),
+            Err(e @ command::Unanswered::Busy) => eprintln!("fluidrig: parameter change not applied: {e}"),
+            Err(command::Unanswered::Gone) => {}
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! `get_simulation_state`: stopped, playing or paused (quitting once the physics has
+//! stopped).
+
+use super::{unanswered, Services};
+use crate::app::command::{Command, Unanswered};
+use crate::msgs::*;
+
+pub async fn answer(s: &Services) -> GetSimulationStateResponse {
+    let state = |state| SimulationState { state };
+    match s.ask(|reply| Command::RunState { reply }).await {
+        Ok(r) => GetSimulationStateResponse { state: state(r.code()), result: SimResult::ok() },
+        Err(Unanswered::Gone) => {
+            GetSimulationStateResponse { state: state(sim_state::QUITTING), result: SimResult::ok() }
+        }
+        Err(u) => GetSimulationStateResponse { state: state(sim_state::QUITTING), result: unanswered(u) },
+    }
+}

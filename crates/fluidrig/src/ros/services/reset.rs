@@ -1,0 +1,14 @@
+//! `reset` (`std_srvs/Empty`): everything back to the scene's start.
+
+use super::Services;
+use crate::app::command::{Command, ResetScope};
+use crate::msgs::*;
+
+pub async fn answer(s: &Services) -> Empty {
+    match s.ask(|reply| Command::Reset { scope: ResetScope::ALL, reply }).await {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => eprintln!("fluidrig: reset failed: {e}"),
+        Err(u) => eprintln!("fluidrig: reset not done: {u}"),
+    }
+    Empty::default()
+}

@@ -1,0 +1,1 @@
+//! Only the benchmark in `benches/` (cargo bench -p salva-side-by-side).
