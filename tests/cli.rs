@@ -223,3 +223,41 @@ fn every_shipped_scene_is_valid() {
     }
     assert!(n >= 6, "small and fine variants of three scenes, found {n}");
 }
+
+/// Issue 22: a fluid block of about 8e15 particles made `check` abort in the allocator
+/// (exit 134); it is refused before anything is allocated, naming the estimate.
+#[test]
+fn issue_22_an_oversized_scene_is_refused_with_its_estimate() {
+    let huge = "name: huge\ncontainer: { size_m: [1000.0, 1000.0, 1000.0] }\nfluid_blocks:\n  - { min_m: [0.0, 0.0, 0.0], max_m: [1000.0, 1000.0, 1000.0] }\nsolver: { particle_radius_m: 0.0025 }\ntime_stepping: { mode: global_cfl, dt_min_s: 1.0e-7, dt_max_s: 1.0e-3 }\nduration_s: 0.01\n";
+    expect_rejected("huge", huge, &["the fluid blocks", "particles", "GiB", "memory budget"]);
+}
+
+/// Issue 22: a URDF box of 1e7 m made `sample` (and a scene using it) abort; and a NaN
+/// collision origin made a scene run with no fluid. Both are refused with status 2.
+#[test]
+fn issue_22_a_huge_or_nan_urdf_body_is_refused() {
+    let dir = temp_dir("issue22");
+    let big = dir.join("big.urdf");
+    std::fs::write(
+        &big,
+        r#"<robot name="big"><link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial><collision><geometry><box size="1e7 1e7 1e7"/></geometry></collision></link></robot>"#,
+    )
+    .expect("write");
+    let out = fluidrig(&["sample", big.to_str().expect("utf8"), "--radius", "0.005"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "sample: {err}");
+    assert!(err.contains("a/collision_0") && err.contains("memory budget"), "{err}");
+    std::fs::write(
+        dir.join("nan.urdf"),
+        r#"<robot name="nan_o"><link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial><collision><origin xyz="nan 0 0"/><geometry><box size="0.01 0.01 0.01"/></geometry></collision></link></robot>"#,
+    )
+    .expect("write");
+    let body = |urdf: &str| {
+        format!(
+            "{GOOD}bodies:\n  - {{ name: b, urdf: {}, position_m: [0.05, 0.01, 0.05] }}\n",
+            dir.join(urdf).display()
+        )
+    };
+    expect_rejected("bigbody", &body("big.urdf"), &["body `b`", "memory budget"]);
+    expect_rejected("nanbody", &body("nan.urdf"), &["nan.urdf", "link `a`", "origin must be finite"]);
+}

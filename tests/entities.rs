@@ -83,3 +83,35 @@ fn spawn_delete_and_place_keep_the_world_consistent() {
     let z = s.entity_state("cube").expect("state").position_m[2];
     assert!((z - (0.3 - 0.5 * 0.02 - 0.5 * 9.81 * 0.02 * 0.02)).abs() < 1e-3, "cube fell to {z}");
 }
+
+/// Issue 22: a spawned URDF whose collision origin is NaN was accepted and its samples
+/// "displaced" the whole fluid. It is refused, naming the link, and nothing changes.
+#[test]
+fn issue_22_nan_collision_origin_is_refused_and_the_fluid_kept() {
+    const NAN_ORIGIN: &str = r#"<robot name="nan_o"><link name="base">
+  <inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+  <collision><origin xyz="nan 0 0"/><geometry><box size="0.05 0.05 0.05"/></geometry></collision></link></robot>"#;
+    let mut s = sim();
+    let (n0, hash) = (s.world.fluid.len(), s.state_hash());
+    let e = s.spawn(body("nan_o", NAN_ORIGIN, [0.07, 0.1, 0.15])).expect_err("a NaN origin is refused");
+    let msg = e.to_string();
+    assert!(msg.contains("link `base`") && msg.contains("origin must be finite"), "{msg}");
+    assert_eq!(s.world.fluid.len(), n0, "no fluid made way");
+    assert_eq!(s.state_hash(), hash, "the refused spawn changed nothing");
+    assert_eq!(s.entities().len(), 2);
+}
+
+/// Issue 22: a spawned 1e7 m box made the node abort in the allocator. It is refused
+/// before it is sampled, and the scene goes on unchanged.
+#[test]
+fn issue_22_an_oversized_spawn_is_refused_and_the_scene_goes_on() {
+    const BIG: &str = r#"<robot name="big"><link name="base">
+  <inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>
+  <collision><geometry><box size="1e7 1e7 1e7"/></geometry></collision></link></robot>"#;
+    let mut s = sim();
+    let (n0, hash) = (s.world.fluid.len(), s.state_hash());
+    let e = s.spawn(body("big", BIG, [0.07, 0.1, 0.15])).expect_err("too big to sample");
+    assert!(e.to_string().contains("memory budget"), "{e}");
+    assert_eq!((s.world.fluid.len(), s.state_hash(), s.entities().len()), (n0, hash, 2));
+    s.step(f64::INFINITY).expect("the scene goes on");
+}

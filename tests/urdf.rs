@@ -67,7 +67,7 @@ fn package_paths_resolve_meshes() {
 
 #[test]
 fn bad_urdfs_name_the_file_and_the_element() {
-    let cases: [(&str, &str, &[&str]); 6] = [
+    let cases: [(&str, &str, &[&str]); 8] = [
         ("notxml.urdf", "this is not xml <", &["notxml.urdf", "cannot read the URDF"]),
         (
             "noattr.urdf",
@@ -88,6 +88,16 @@ fn bad_urdfs_name_the_file_and_the_element() {
             "nan.urdf",
             r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="fixed"><parent link="a"/><child link="b"/><origin xyz="0 NaN 0"/></joint></robot>"#,
             &["nan.urdf", "joint `j`", "finite"],
+        ),
+        (
+            "nan_collision_origin.urdf",
+            r#"<robot name="r"><link name="a"><collision><origin xyz="nan 0 0"/><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link></robot>"#,
+            &["nan_collision_origin.urdf", "link `a`", "collision 0", "origin must be finite", "NaN"],
+        ),
+        (
+            "nan_limit.urdf",
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="hinge" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/><limit lower="nan" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+            &["nan_limit.urdf", "joint `hinge`", "limits must be finite"],
         ),
         (
             "badjoint.urdf",

@@ -9,6 +9,7 @@
 
 pub mod assets;
 pub mod bodies;
+pub mod budget;
 pub mod coupling;
 pub mod entities;
 pub mod probes;

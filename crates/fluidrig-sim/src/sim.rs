@@ -4,6 +4,7 @@
 //! and snapshots read it as is.
 
 use crate::bodies::{container_walls, sampling_params, to_vec3, wall_sheet_offset};
+use crate::budget::Budget;
 use crate::coupling::Coupling;
 use crate::probes::ProbeSet;
 use crate::scene::{ProbeKind, Scene};
@@ -158,6 +159,8 @@ impl Simulation {
     }
 
     fn build(scene: &Scene, editable: bool) -> Result<Simulation, SimError> {
+        // Nothing is allocated for a scene that would not fit in memory.
+        Budget::of_machine().check_scene(scene).map_err(SimError::Setup)?;
         // Physics code below sees only validated input, but a body can still be too thin
         // to sample: that is reported, not unwrapped.
         let s = &scene.solver;

@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 use fluidrig_sim::assets::mesh::MeshError;
 use fluidrig_sim::assets::AssetError;
 use fluidrig_sim::bodies::container_walls;
+use fluidrig_sim::budget::Budget;
 use fluidrig_sim::report::Report;
 use fluidrig_sim::scene::{Scene, SceneError};
 use fluidrig_sim::sim::{check_bodies, SimError, Simulation};
@@ -543,11 +544,22 @@ fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
 fn check(path: PathBuf) -> anyhow::Result<()> {
     let scene = Scene::load(&path)?;
     let s = &scene.solver;
+    let budget = Budget::of_machine();
+    let estimate = budget.check_scene(&scene).map_err(|e| input_error(format!("{}: {e}", path.display())))?;
     let (walls, offset) = container_walls(&scene);
     let bodies = check_bodies(&scene).with_context(|| format!("{}: building the bodies", path.display()))?;
     println!("{}: valid scene `{}`", path.display(), scene.name);
     println!("  fluid particles     {}", scene.fluid_particle_count());
     println!("  boundary particles  {} (container walls, {offset:.3e} m behind the interior)", walls.len());
+    println!(
+        "  memory estimate     {:.0} MiB at most ({:.3e} fluid, {:.3e} wall and {:.3e} primitive body particles \
+         at most; budget {:.0} MiB, half the memory available)",
+        estimate.bytes() / (1024.0 * 1024.0),
+        estimate.fluid_particles,
+        estimate.wall_particles,
+        estimate.body_particles,
+        budget.bytes / (1024.0 * 1024.0)
+    );
     println!("  particle radius     {} m, support h = {} m", s.particle_radius, s.support_radius());
     println!("  speed of sound      {:.3} m/s", s.speed_of_sound);
     match scene.time_stepping {

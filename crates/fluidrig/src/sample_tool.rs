@@ -4,6 +4,7 @@
 use anyhow::Context;
 use fluidrig_sim::assets::mesh::load_mesh;
 use fluidrig_sim::assets::{collision_shapes, CollisionShape, ShapeSource};
+use fluidrig_sim::budget::{max_samples, Budget, SAMPLE_BYTES};
 use fluidrig_sim::scene::Scene;
 use fluidrig_sph::sampling::level_set::{LevelSet, P3};
 use fluidrig_sph::sampling::mesh::MeshLevelSet;
@@ -60,10 +61,21 @@ struct Job {
 fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64) -> anyhow::Result<Vec<Job>> {
     let mut jobs = Vec::new();
     for s in shapes {
+        // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
+        let fits = |area: f64| {
+            let what = format!("{}: a collision shape of {area:.3e} m^2", s.name);
+            Budget::of_machine()
+                .check(&what, max_samples(area, radius), SAMPLE_BYTES)
+                .map_err(crate::error::input_error)
+        };
         let (kind, level_set, area, signed): (String, Box<dyn LevelSet>, Option<f64>, bool) = match &s.shape {
-            ShapeSource::Primitive(p) => (format!("{p:?}"), Box::new(*p), Some(p.area()), true),
+            ShapeSource::Primitive(p) => {
+                fits(p.area())?;
+                (format!("{p:?}"), Box::new(*p), Some(p.area()), true)
+            }
             ShapeSource::Mesh { path, scale } => {
                 let (mesh, closed) = load_mesh(path, *scale)?;
+                fits(mesh.area())?;
                 if !closed {
                     eprintln!(
                         "warning: {}: the mesh is not closed, so inside and outside are undefined; \
@@ -132,6 +144,9 @@ pub fn run(
             let scene = Scene::load(input)?;
             let params = fluidrig_sim::bodies::sampling_params(&scene);
             let r = radius.unwrap_or(params.seed.radius);
+            Budget::of_machine()
+                .check_scene(&scene)
+                .map_err(|e| crate::error::input_error(format!("{}: {e}", input.display())))?;
             let sheet = fluidrig_sim::bodies::TankSheet::of(&scene);
             let c = sheet.centre;
             let job = Job {

@@ -147,10 +147,14 @@ fn shapes_of(
                     ShapeSource::Mesh { path: found, scale }
                 }
             };
+            let (xyz, rpy) = (c.origin.xyz.0, c.origin.rpy.0);
+            if !xyz.iter().chain(rpy.iter()).all(|x| x.is_finite()) {
+                return Err(bad(format!("collision {k}: origin must be finite, got xyz {xyz:?} rpy {rpy:?}")));
+            }
             out.push(CollisionShape {
                 link: link.name.clone(),
                 name: c.name.clone().unwrap_or_else(|| format!("{}/collision_{k}", link.name)),
-                origin: pose(c.origin.xyz.0, c.origin.rpy.0),
+                origin: pose(xyz, rpy),
                 link_pose: poses.get(&link.name).copied().unwrap_or_else(Isometry3::identity),
                 shape,
             });
@@ -242,6 +246,19 @@ pub struct RobotModel {
     pub joints: Vec<JointModel>,
     /// Index of the group holding the root link.
     pub root: usize,
+}
+
+/// A revolute or prismatic joint's limits, finite and in order.
+fn joint_limits(file: &str, j: &urdf_rs::Joint) -> Result<[f64; 2], AssetError> {
+    let (lo, hi) = (j.limit.lower, j.limit.upper);
+    if lo.is_finite() && hi.is_finite() && lo <= hi {
+        Ok([lo, hi])
+    } else {
+        Err(AssetError::Urdf {
+            file: file.to_string(),
+            why: format!("joint `{}`: limits must be finite with lower <= upper, got lower {lo}, upper {hi}", j.name),
+        })
+    }
 }
 
 fn finite_pose(file: &str, what: &str, xyz: [f64; 3], rpy: [f64; 3]) -> Result<Isometry3<f64>, AssetError> {
@@ -378,9 +395,9 @@ pub fn load_robot_text(
         let Some((p, j)) = entry else { continue };
         let kind = match j.joint_type {
             urdf_rs::JointType::Fixed => continue,
-            urdf_rs::JointType::Revolute => JointKind::Revolute { limits: Some([j.limit.lower, j.limit.upper]) },
+            urdf_rs::JointType::Revolute => JointKind::Revolute { limits: Some(joint_limits(&file, j)?) },
             urdf_rs::JointType::Continuous => JointKind::Revolute { limits: None },
-            urdf_rs::JointType::Prismatic => JointKind::Prismatic { limits: [j.limit.lower, j.limit.upper] },
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic { limits: joint_limits(&file, j)? },
             _ => {
                 return Err(AssetError::Urdf {
                     file,

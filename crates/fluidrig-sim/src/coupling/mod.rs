@@ -10,6 +10,7 @@
 use crate::assets::mesh::load_mesh;
 use crate::assets::{load_robot, load_robot_text, JointKind, ShapeSource};
 use crate::bodies::sample_cached;
+use crate::budget::{max_samples, Budget, SAMPLE_BYTES};
 use crate::rigid::{BodyInit, ColliderShape, MassSpec, RigidWorld};
 use crate::scene::{Body, BodySource, Scene};
 use fluidrig_sph::boundary_akinci2012::{akinci_psi, BoundarySource};
@@ -217,10 +218,19 @@ impl Coupling {
             let mut local: Vec<GVec> = Vec::new();
             let mut shapes = Vec::new();
             for (shape_pose, shape) in &g.shapes {
+                // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
+                let fits = |area: f64| {
+                    let what = format!("body `{}`: a collision shape of {area:.3e} m^2", g.name);
+                    Budget::of_machine().check(&what, max_samples(area, params.seed.radius), SAMPLE_BYTES)
+                };
                 let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
-                    ShapeSource::Primitive(p) => (Box::new(*p), format!("{p:?}"), ColliderShape::Primitive(*p)),
+                    ShapeSource::Primitive(p) => {
+                        fits(p.area())?;
+                        (Box::new(*p), format!("{p:?}"), ColliderShape::Primitive(*p))
+                    }
                     ShapeSource::Mesh { path, scale } => {
                         let (mesh, closed) = load_mesh(path, *scale).map_err(|e| e.to_string())?;
+                        fits(mesh.area())?;
                         let verts: Vec<GVec> = mesh.vertices.iter().map(|v| to_glam([v.x, v.y, v.z])).collect();
                         let col = if g.dynamic {
                             ColliderShape::ConvexHull(verts)

@@ -9,5 +9,6 @@ pub mod args;
 pub mod dds;
 pub mod node;
 pub mod params;
+pub mod publishers;
 pub mod replay;
 pub mod services;

@@ -10,14 +10,13 @@
 //! the command's answer.
 
 use super::args::RosArgs;
-use super::dds::{create_publisher, ros_context};
+use super::dds::ros_context;
+use super::publishers::Publishers;
 use super::services::{Servers, Services};
 use crate::app::command::{self, Command, Handle};
 use crate::app::{Frame, Physics, RunState};
 use crate::error::input_error;
-use crate::msgs::cloud::PointCloud2;
-use crate::msgs::topics::{FrameMessages, Qos, Topic};
-use crate::msgs::{Clock, PoseArray, TfMessage};
+use crate::msgs::topics::{Qos, Topic};
 use crate::params::{default_scene, Config, ParamValue, PARAMETERS};
 use crate::record::bag::{BagError, ChunkCompression};
 use crate::record::{RecordOptions, Recorder};
@@ -25,7 +24,7 @@ use anyhow::{anyhow, Context as _};
 use fluidrig_sim::scene::Scene;
 use fluidrig_sim::sim::Simulation;
 use futures::FutureExt;
-use ros2_client::{Name, Node, NodeName, Publisher};
+use ros2_client::{Name, Node, NodeName};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -51,58 +50,6 @@ fn configure(ros: &RosArgs, scene_arg: Option<PathBuf>) -> anyhow::Result<Config
         config.scene = s;
     }
     Ok(config)
-}
-
-/// The publishers of the node's topics.
-struct Publishers {
-    cloud: Publisher<PointCloud2>,
-    poses: Publisher<PoseArray>,
-    tf: Publisher<TfMessage>,
-    tf_static: Publisher<TfMessage>,
-    clock: Publisher<Clock>,
-}
-
-impl Publishers {
-    fn create(node: &mut Node, ros: &RosArgs, node_name: &str, best_effort: bool) -> anyhow::Result<Publishers> {
-        let make = |t: Topic| -> (String, (&'static str, &'static str), Qos) {
-            (ros.resolve(t.name(), node_name), t.type_parts(), t.qos(best_effort))
-        };
-        let (n, ty, q) = make(Topic::Cloud);
-        let cloud = create_publisher(node, &n, ty, q)?;
-        let (n, ty, q) = make(Topic::Poses);
-        let poses = create_publisher(node, &n, ty, q)?;
-        let (n, ty, q) = make(Topic::Tf);
-        let tf = create_publisher(node, &n, ty, q)?;
-        let (n, ty, q) = make(Topic::TfStatic);
-        let tf_static = create_publisher(node, &n, ty, q)?;
-        let (n, ty, q) = make(Topic::Clock);
-        let clock = create_publisher(node, &n, ty, q)?;
-        Ok(Publishers { cloud, poses, tf, tf_static, clock })
-    }
-
-    /// Publishes one frame; its clouds are packed only when someone subscribes to them.
-    /// Returns the clouds sent.
-    fn publish(&self, node: &Node, f: &Frame, want_cloud: &AtomicBool) -> u64 {
-        let subscribed = self.cloud.get_subscription_count(node) > 0;
-        want_cloud.store(subscribed, Ordering::Relaxed);
-        let m = FrameMessages::of(&f.snapshot, subscribed.then_some(&f.layout), &f.layout.frame_id, f.bodies_changed);
-        let mut sent = 0;
-        for c in m.clouds {
-            match self.cloud.publish(c) {
-                Ok(()) => sent += 1,
-                Err(e) => eprintln!("fluidrig: fluid/particles: {e:?}"),
-            }
-        }
-        let _ = self.poses.publish(m.poses);
-        if let Some(tf) = m.tf {
-            let _ = self.tf.publish(tf);
-        }
-        if let Some(tf) = m.tf_static {
-            let _ = self.tf_static.publish(tf);
-        }
-        let _ = self.clock.publish(m.clock);
-        sent
-    }
 }
 
 /// The physics thread, started; its counters stay readable here.

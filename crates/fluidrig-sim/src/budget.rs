@@ -1,0 +1,114 @@
+//! Memory budgets checked before anything is allocated (issue 22): a scene's fluid
+//! blocks and tank walls, and every shape a body is sampled from, are estimated from
+//! their counts and areas first, and refused when they would not fit, with the count,
+//! the estimate and the limit in the message. Without this a mistyped size (a fluid
+//! block of 5e10 particles, a URDF box of 1e7 m) made the allocator abort the process,
+//! the running node included.
+
+use crate::scene::{BodySource, Scene};
+
+/// Peak bytes per fluid particle of a run (struct of arrays, sort buffers, neighbour
+/// lists): 334-370 measured at 1M particles (`fluidrig bench speed`), rounded up.
+pub const FLUID_BYTES: f64 = 400.0;
+
+/// Peak bytes per boundary sample while a surface is sampled (seeding grid, relaxation,
+/// the cache's copy), with headroom: `fluidrig sample` on a sphere of radius 0.5 m took
+/// 27 MB at r = 5 mm (97,021 samples) and 48 MB at 3.5 mm (197,977), about 210 B for
+/// each sample more; [`max_samples`] overestimates a maximal set by 1.5x besides.
+pub const SAMPLE_BYTES: f64 = 400.0;
+
+/// The most Poisson-disk samples of radius `r` an `area` can hold: hexagonal packing,
+/// one sample per sqrt(3)/2 r^2 (a maximal Poisson-disk set holds fewer).
+pub fn max_samples(area: f64, r: f64) -> f64 {
+    area / (0.5 * 3f64.sqrt() * r * r)
+}
+
+/// How much memory a run may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    pub bytes: f64,
+}
+
+/// What a scene will hold before its bodies are built (their URDFs and meshes are read
+/// when they are sampled, and checked then).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    pub fluid_particles: f64,
+    /// The tank walls' boundary particles, at most.
+    pub wall_particles: f64,
+    /// The primitive bodies' boundary particles, at most.
+    pub body_particles: f64,
+}
+
+impl Estimate {
+    /// The scene's estimate.
+    pub fn of(scene: &Scene) -> Estimate {
+        let r = crate::bodies::sampling_params(scene).seed.radius;
+        let spacing = scene.solver.spacing();
+        let fluid = scene
+            .fluid_blocks
+            .iter()
+            .map(|b| (0..3).map(|a| ((b.max[a] - b.min[a]) / spacing).floor().max(0.0)).product::<f64>())
+            .sum();
+        let container_area = {
+            let c = &scene.container;
+            let s = [0, 1, 2].map(|a| c.max[a] - c.min[a]);
+            2.0 * (s[0] * s[1] + s[1] * s[2] + s[2] * s[0])
+        };
+        let bodies = scene
+            .bodies
+            .iter()
+            .map(|b| match &b.source {
+                BodySource::Primitive { shape, .. } => max_samples(shape.area(), r),
+                BodySource::Urdf { .. } | BodySource::UrdfText { .. } => 0.0,
+            })
+            .sum();
+        Estimate { fluid_particles: fluid, wall_particles: max_samples(container_area, r), body_particles: bodies }
+    }
+
+    /// Estimated peak bytes: the run, or the sampling of the largest part, whichever
+    /// is more.
+    pub fn bytes(&self) -> f64 {
+        let run = (self.fluid_particles + self.wall_particles + self.body_particles) * FLUID_BYTES;
+        run.max(self.wall_particles.max(self.body_particles) * SAMPLE_BYTES)
+    }
+}
+
+impl Budget {
+    /// Half the memory available now (`MemAvailable` of /proc/meminfo), or 8 GiB where
+    /// that cannot be read.
+    pub fn of_machine() -> Budget {
+        let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+            let line = m.lines().find(|l| l.starts_with("MemAvailable:"))?;
+            let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024.0)
+        });
+        Budget { bytes: available.map_or(8.0 * GIB, |b| 0.5 * b) }
+    }
+
+    /// Refuses `count` things of `bytes_each` named `what` beyond the budget.
+    pub fn check(&self, what: &str, count: f64, bytes_each: f64) -> Result<(), String> {
+        let need = count * bytes_each;
+        if need.is_finite() && need <= self.bytes {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what}: about {count:.3e} particles, an estimated {:.1} GiB, over the memory budget of {:.1} GiB \
+                 (half the memory available)",
+                need / GIB,
+                self.bytes / GIB
+            ))
+        }
+    }
+
+    /// Refuses a scene whose fluid and walls would not fit.
+    pub fn check_scene(&self, scene: &Scene) -> Result<Estimate, String> {
+        let e = Estimate::of(scene);
+        self.check("the fluid blocks", e.fluid_particles, FLUID_BYTES)?;
+        self.check("the tank walls", e.wall_particles, SAMPLE_BYTES)?;
+        self.check("the scene", e.fluid_particles + e.wall_particles + e.body_particles, FLUID_BYTES)?;
+        Ok(e)
+    }
+}
+
+const GIB: f64 = 1024.0 * 1024.0 * 1024.0;

@@ -1,0 +1,63 @@
+//! The node's publishers, and one frame published on them: its messages made from
+//! the frame's snapshot, the clouds packed only when someone subscribes.
+
+use super::args::RosArgs;
+use super::dds::create_publisher;
+use crate::app::Frame;
+use crate::msgs::cloud::PointCloud2;
+use crate::msgs::topics::{FrameMessages, Qos, Topic};
+use crate::msgs::{Clock, PoseArray, TfMessage};
+use ros2_client::{Node, Publisher};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The publishers of the node's topics.
+pub struct Publishers {
+    cloud: Publisher<PointCloud2>,
+    poses: Publisher<PoseArray>,
+    tf: Publisher<TfMessage>,
+    tf_static: Publisher<TfMessage>,
+    clock: Publisher<Clock>,
+}
+
+impl Publishers {
+    pub fn create(node: &mut Node, ros: &RosArgs, node_name: &str, best_effort: bool) -> anyhow::Result<Publishers> {
+        let make = |t: Topic| -> (String, (&'static str, &'static str), Qos) {
+            (ros.resolve(t.name(), node_name), t.type_parts(), t.qos(best_effort))
+        };
+        let (n, ty, q) = make(Topic::Cloud);
+        let cloud = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::Poses);
+        let poses = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::Tf);
+        let tf = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::TfStatic);
+        let tf_static = create_publisher(node, &n, ty, q)?;
+        let (n, ty, q) = make(Topic::Clock);
+        let clock = create_publisher(node, &n, ty, q)?;
+        Ok(Publishers { cloud, poses, tf, tf_static, clock })
+    }
+
+    /// Publishes one frame; its clouds are packed only when someone subscribes to them.
+    /// Returns the clouds sent.
+    pub fn publish(&self, node: &Node, f: &Frame, want_cloud: &AtomicBool) -> u64 {
+        let subscribed = self.cloud.get_subscription_count(node) > 0;
+        want_cloud.store(subscribed, Ordering::Relaxed);
+        let m = FrameMessages::of(&f.snapshot, subscribed.then_some(&f.layout), &f.layout.frame_id, f.bodies_changed);
+        let mut sent = 0;
+        for c in m.clouds {
+            match self.cloud.publish(c) {
+                Ok(()) => sent += 1,
+                Err(e) => eprintln!("fluidrig: fluid/particles: {e:?}"),
+            }
+        }
+        let _ = self.poses.publish(m.poses);
+        if let Some(tf) = m.tf {
+            let _ = self.tf.publish(tf);
+        }
+        if let Some(tf) = m.tf_static {
+            let _ = self.tf_static.publish(tf);
+        }
+        let _ = self.clock.publish(m.clock);
+        sent
+    }
+}
