@@ -261,3 +261,27 @@ fn issue_22_a_huge_or_nan_urdf_body_is_refused() {
     expect_rejected("bigbody", &body("big.urdf"), &["body `b`", "memory budget"]);
     expect_rejected("nanbody", &body("nan.urdf"), &["nan.urdf", "link `a`", "origin must be finite"]);
 }
+
+/// Issue 22: `fluidrig ... | head` panicked once `head` had gone. Output to a pipe whose
+/// reader is closed ends quietly with status 0.
+#[test]
+fn issue_22_a_closed_stdout_ends_quietly() {
+    use std::os::fd::FromRawFd;
+    let mut fds = [0i32; 2];
+    // SAFETY: pipe writes two new descriptors into the array; the read end is closed at
+    // once (so every write fails with EPIPE) and the write end is owned by the File.
+    let write_end = unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0, "pipe");
+        libc::close(fds[0]);
+        std::fs::File::from_raw_fd(fds[1])
+    };
+    let scene = repo_path("config/scenes/hydrostatic.yaml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fluidrig"))
+        .args(["check", scene.to_str().expect("utf8")])
+        .stdout(std::process::Stdio::from(write_end))
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -23,6 +23,19 @@ pub fn max_samples(area: f64, r: f64) -> f64 {
     area / (0.5 * 3f64.sqrt() * r * r)
 }
 
+/// Something that would not fit in memory.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{what}: about {count:.3e} particles, an estimated {gib:.1} GiB, over the memory budget of {budget_gib:.1} GiB \
+     (half the memory available)"
+)]
+pub struct OverBudget {
+    pub what: String,
+    pub count: f64,
+    pub gib: f64,
+    pub budget_gib: f64,
+}
+
 /// How much memory a run may take.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Budget {
@@ -87,22 +100,17 @@ impl Budget {
     }
 
     /// Refuses `count` things of `bytes_each` named `what` beyond the budget.
-    pub fn check(&self, what: &str, count: f64, bytes_each: f64) -> Result<(), String> {
+    pub fn check(&self, what: &str, count: f64, bytes_each: f64) -> Result<(), OverBudget> {
         let need = count * bytes_each;
         if need.is_finite() && need <= self.bytes {
             Ok(())
         } else {
-            Err(format!(
-                "{what}: about {count:.3e} particles, an estimated {:.1} GiB, over the memory budget of {:.1} GiB \
-                 (half the memory available)",
-                need / GIB,
-                self.bytes / GIB
-            ))
+            Err(OverBudget { what: what.to_string(), count, gib: need / GIB, budget_gib: self.bytes / GIB })
         }
     }
 
     /// Refuses a scene whose fluid and walls would not fit.
-    pub fn check_scene(&self, scene: &Scene) -> Result<Estimate, String> {
+    pub fn check_scene(&self, scene: &Scene) -> Result<Estimate, OverBudget> {
         let e = Estimate::of(scene);
         self.check("the fluid blocks", e.fluid_particles, FLUID_BYTES)?;
         self.check("the tank walls", e.wall_particles, SAMPLE_BYTES)?;

@@ -160,7 +160,7 @@ impl Simulation {
 
     fn build(scene: &Scene, editable: bool) -> Result<Simulation, SimError> {
         // Nothing is allocated for a scene that would not fit in memory.
-        Budget::of_machine().check_scene(scene).map_err(SimError::Setup)?;
+        Budget::of_machine().check_scene(scene).map_err(|e| SimError::Setup(e.to_string()))?;
         // Physics code below sees only validated input, but a body can still be too thin
         // to sample: that is reported, not unwrapped.
         let s = &scene.solver;

@@ -1,6 +1,26 @@
 fn main() -> std::process::ExitCode {
     tune_malloc();
+    quiet_closed_stdout();
     fluidrig::cli::run(std::env::args_os())
+}
+
+/// `fluidrig ... | head`: once the reader has gone, printing to stdout fails with a
+/// broken pipe and `println!` panics. That is no error of the run: end quietly with
+/// status 0, as `head` asked (issue 22). Every other panic reports as usual.
+fn quiet_closed_stdout() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        report(info);
+    }));
 }
 
 /// glibc gives each thread that allocates an arena of its own (up to 8 per core) and

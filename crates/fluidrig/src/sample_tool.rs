@@ -66,7 +66,7 @@ fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64) -> anyhow::Result<V
             let what = format!("{}: a collision shape of {area:.3e} m^2", s.name);
             Budget::of_machine()
                 .check(&what, max_samples(area, radius), SAMPLE_BYTES)
-                .map_err(crate::error::input_error)
+                .map_err(|e| crate::error::input_error(e.to_string()))
         };
         let (kind, level_set, area, signed): (String, Box<dyn LevelSet>, Option<f64>, bool) = match &s.shape {
             ShapeSource::Primitive(p) => {

@@ -221,7 +221,9 @@ impl Coupling {
                 // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
                 let fits = |area: f64| {
                     let what = format!("body `{}`: a collision shape of {area:.3e} m^2", g.name);
-                    Budget::of_machine().check(&what, max_samples(area, params.seed.radius), SAMPLE_BYTES)
+                    Budget::of_machine()
+                        .check(&what, max_samples(area, params.seed.radius), SAMPLE_BYTES)
+                        .map_err(|e| e.to_string())
                 };
                 let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
                     ShapeSource::Primitive(p) => {
