@@ -285,3 +285,24 @@ fn issue_22_a_closed_stdout_ends_quietly() {
     assert_eq!(out.status.code(), Some(0), "stderr: {err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// Issue 22: `--max-memory` sets the budget (GiB); a scene above it is refused with the
+/// flag named, and a budget that is no positive number is bad input.
+#[test]
+fn issue_22_max_memory_sets_the_budget() {
+    let scene = repo_path("config/scenes/hydrostatic.yaml");
+    let scene = scene.to_str().expect("utf8");
+    let out = fluidrig(&["check", scene, "--max-memory", "0.0001"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("over the memory budget of 0.1 MiB (--max-memory)"), "{err}");
+    let out = fluidrig(&["check", scene, "--max-memory", "4"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("budget 4.0 GiB, --max-memory"), "{text}");
+    for bad in ["0", "-1", "nan"] {
+        let out = fluidrig(&["simulate", scene, &format!("--max-memory={bad}")]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--max-memory: must be a positive number of GiB"), "{bad}: {err}");
+    }
+}

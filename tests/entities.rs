@@ -115,3 +115,20 @@ fn issue_22_an_oversized_spawn_is_refused_and_the_scene_goes_on() {
     assert_eq!((s.world.fluid.len(), s.state_hash(), s.entities().len()), (n0, hash, 2));
     s.step(f64::INFINITY).expect("the scene goes on");
 }
+
+/// Issue 22: a simulation built within a budget (the node's `max_memory_gib`) refuses a
+/// spawn that fits the machine but not the budget, and keeps what it has.
+#[test]
+fn issue_22_a_spawn_over_the_simulations_budget_is_refused() {
+    use fluidrig_sim::budget::{Budget, Estimate};
+    let scene = Scene::load(&repo_path("config/scenes/ros_test_tank.yaml")).expect("scene");
+    // Room for the scene and half as much again: a 1 m box's surface (6 m^2, some 30,000
+    // samples at this scene's radius) is far beyond that.
+    let budget = Budget { bytes: 1.5 * Estimate::of(&scene).bytes(), why: "test" };
+    let mut s = Simulation::within(&scene, true, budget).expect("the scene fits");
+    let n0 = s.world.fluid.len();
+    let e = s.spawn(body("slab", &CUBE.replace("0.05 0.05 0.05", "1 1 1"), [0.07, 0.1, 0.15])).expect_err("over");
+    assert!(e.to_string().contains("over the memory budget") && e.to_string().contains("(test)"), "{e}");
+    assert_eq!((s.world.fluid.len(), s.entities().len()), (n0, 2));
+    s.spawn(body("cube", CUBE, [0.07, 0.1, 0.15])).expect("a 5 cm cube fits");
+}

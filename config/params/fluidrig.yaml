@@ -12,3 +12,4 @@
     real_time_factor: 1.0       # 1 paces to the wall clock, 0 runs as fast as it can
     start_paused: false         # start only
     world_frame: world
+    max_memory_gib: 0.0         # memory budget of the scene and spawned bodies; 0: half the memory available

@@ -26,20 +26,32 @@ pub fn max_samples(area: f64, r: f64) -> f64 {
 /// Something that would not fit in memory.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "{what}: about {count:.3e} particles, an estimated {gib:.1} GiB, over the memory budget of {budget_gib:.1} GiB \
-     (half the memory available)"
+    "{what}: about {count:.3e} particles, an estimated {}, over the memory budget of {} ({})",
+    human(*.need), human(.budget.bytes), .budget.why
 )]
 pub struct OverBudget {
     pub what: String,
     pub count: f64,
-    pub gib: f64,
-    pub budget_gib: f64,
+    /// Estimated bytes.
+    pub need: f64,
+    pub budget: Budget,
 }
 
-/// How much memory a run may take.
+/// How much memory a run may take, and where the figure comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Budget {
     pub bytes: f64,
+    /// Said after the figure in a refusal: "half the memory available", "--max-memory".
+    pub why: &'static str,
+}
+
+/// Bytes in MiB or GiB, for messages.
+pub fn human(bytes: f64) -> String {
+    if bytes >= GIB {
+        format!("{:.1} GiB", bytes / GIB)
+    } else {
+        format!("{:.1} MiB", bytes / (1024.0 * 1024.0))
+    }
 }
 
 /// What a scene will hold before its bodies are built (their URDFs and meshes are read
@@ -96,7 +108,16 @@ impl Budget {
             let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
             Some(kib * 1024.0)
         });
-        Budget { bytes: available.map_or(8.0 * GIB, |b| 0.5 * b) }
+        Budget { bytes: available.map_or(8.0 * GIB, |b| 0.5 * b), why: "half the memory available" }
+    }
+
+    /// `gib` GiB, as the user set it (`why` names where: a flag, a parameter); `None`
+    /// or 0 leaves [`Budget::of_machine`]'s.
+    pub fn given(gib: Option<f64>, why: &'static str) -> Budget {
+        match gib {
+            Some(g) if g > 0.0 => Budget { bytes: g * GIB, why },
+            _ => Budget::of_machine(),
+        }
     }
 
     /// Refuses `count` things of `bytes_each` named `what` beyond the budget.
@@ -105,7 +126,7 @@ impl Budget {
         if need.is_finite() && need <= self.bytes {
             Ok(())
         } else {
-            Err(OverBudget { what: what.to_string(), count, gib: need / GIB, budget_gib: self.bytes / GIB })
+            Err(OverBudget { what: what.to_string(), count, need, budget: *self })
         }
     }
 

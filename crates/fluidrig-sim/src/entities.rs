@@ -122,8 +122,14 @@ impl Simulation {
         let rho0 = self.world.params.rho0;
         let params = sampling_params(&self.scene);
         let coupling = self.coupling.get_or_insert_with(|| Coupling::empty(&self.scene));
-        let how =
-            BodySampling { package_paths: &self.scene.package_paths, kernel: &kernel, rho0, offset, params: &params };
+        let how = BodySampling {
+            package_paths: &self.scene.package_paths,
+            kernel: &kernel,
+            rho0,
+            offset,
+            params: &params,
+            budget: self.budget,
+        };
         let groups = coupling.add_body(&body, &how, &mut self.world.boundary_source).map_err(EditError::Failed)?;
         let moves = coupling.bodies.iter().map(|b| b.dynamic).collect();
         let coupling = &*coupling;

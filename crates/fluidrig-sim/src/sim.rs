@@ -145,22 +145,30 @@ pub struct Simulation {
     pub(crate) editable: bool,
     /// Bodies spawned since it was built, as spawned (a reset can keep them).
     pub spawned: Vec<crate::scene::Body>,
+    /// What building it, and every body spawned into it, may take.
+    pub budget: Budget,
 }
 
 impl Simulation {
     /// Builds the particles of `scene` and samples the probes at t = 0.
     pub fn new(scene: &Scene) -> Result<Simulation, SimError> {
-        Simulation::build(scene, false)
+        Simulation::within(scene, false, Budget::of_machine())
     }
 
     /// [`Simulation::new`] for a scene whose bodies change while it runs (the node's).
     pub fn new_editable(scene: &Scene) -> Result<Simulation, SimError> {
-        Simulation::build(scene, true)
+        Simulation::within(scene, true, Budget::of_machine())
     }
 
-    fn build(scene: &Scene, editable: bool) -> Result<Simulation, SimError> {
+    /// [`Simulation::new`] (or, `editable`, [`Simulation::new_editable`]) within
+    /// `budget`: a scene, or a body spawned later, that would need more is refused.
+    pub fn within(scene: &Scene, editable: bool, budget: Budget) -> Result<Simulation, SimError> {
+        Simulation::build(scene, editable, budget)
+    }
+
+    fn build(scene: &Scene, editable: bool, budget: Budget) -> Result<Simulation, SimError> {
         // Nothing is allocated for a scene that would not fit in memory.
-        Budget::of_machine().check_scene(scene).map_err(|e| SimError::Setup(e.to_string()))?;
+        budget.check_scene(scene).map_err(|e| SimError::Setup(e.to_string()))?;
         // Physics code below sees only validated input, but a body can still be too thin
         // to sample: that is reported, not unwrapped.
         let s = &scene.solver;
@@ -213,7 +221,7 @@ impl Simulation {
         let coupling = if scene.bodies.is_empty() {
             None
         } else {
-            let c = Coupling::new(scene, &mut boundary, &kernel, params.rho0, offset, &sampling_params(scene))
+            let c = Coupling::new(scene, &mut boundary, &kernel, params.rho0, offset, &sampling_params(scene), budget)
                 .map_err(SimError::Setup)?;
             // Fluid where a body is (or within half a spacing of its surface) makes way.
             let keep: Vec<bool> = x
@@ -268,6 +276,7 @@ impl Simulation {
             all_active: false,
             settling: false,
             editable,
+            budget,
             spawned: Vec::new(),
         };
         sim.settle()?;
@@ -450,7 +459,7 @@ impl Simulation {
 
 /// Builds the scene's rigid bodies once (URDFs read, meshes loaded, bodies sampled) and
 /// returns each rigid body's name and boundary particle count: what `check` reports.
-pub fn check_bodies(scene: &Scene) -> Result<Vec<(String, usize)>, SimError> {
+pub fn check_bodies(scene: &Scene, budget: Budget) -> Result<Vec<(String, usize)>, SimError> {
     if scene.bodies.is_empty() {
         return Ok(Vec::new());
     }
@@ -464,6 +473,7 @@ pub fn check_bodies(scene: &Scene) -> Result<Vec<(String, usize)>, SimError> {
         s.rest_density as Real,
         wall_sheet_offset(scene),
         &sampling_params(scene),
+        budget,
     )
     .map_err(SimError::Setup)?;
     Ok(c.bodies.iter().map(|b| (b.name.clone(), b.range.len())).collect())

@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand};
 use fluidrig_sim::assets::mesh::MeshError;
 use fluidrig_sim::assets::AssetError;
 use fluidrig_sim::bodies::container_walls;
-use fluidrig_sim::budget::Budget;
+use fluidrig_sim::budget::{human, Budget};
 use fluidrig_sim::report::Report;
 use fluidrig_sim::scene::{Scene, SceneError};
 use fluidrig_sim::sim::{check_bodies, SimError, Simulation};
@@ -45,6 +45,10 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Memory budget in GiB (default: half the memory available): a scene or body
+        /// that would need more is refused before anything is allocated.
+        #[arg(long, value_name = "GIB")]
+        max_memory: Option<f64>,
         /// Record the node's topics (/clock, fluid/particles, rigid/poses, /tf, /tf_static)
         /// into this new rosbag2 directory (MCAP), stamped with simulated time.
         #[arg(long, value_name = "DIR")]
@@ -98,6 +102,10 @@ enum Command {
         /// Worker threads for the physics (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Memory budget in GiB (default: half the memory available): a scene or body
+        /// that would need more is refused before anything is allocated.
+        #[arg(long, value_name = "GIB")]
+        max_memory: Option<f64>,
         /// Throughput benchmark: while paused, publish the current frame again this many
         /// times per wall second.
         #[arg(long, hide = true)]
@@ -116,6 +124,10 @@ enum Command {
     Check {
         /// Scene file (YAML).
         scene: PathBuf,
+        /// Memory budget in GiB (default: half the memory available): a scene or body
+        /// that would need more is refused before anything is allocated.
+        #[arg(long, value_name = "GIB")]
+        max_memory: Option<f64>,
     },
     /// Sample a URDF's collision shapes, a mesh, or a scene's walls into boundary
     /// particles and report their quality.
@@ -137,6 +149,10 @@ enum Command {
         /// Write the JSON report.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Memory budget in GiB (default: half the memory available): a scene or body
+        /// that would need more is refused before anything is allocated.
+        #[arg(long, value_name = "GIB")]
+        max_memory: Option<f64>,
     },
     /// Benchmarks (timings are reported, never asserted).
     Bench {
@@ -290,7 +306,18 @@ where
 
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Simulate { scene, duration, report, threads, record, record_rate, point_fields, compression } => {
+        Command::Simulate {
+            scene,
+            duration,
+            report,
+            threads,
+            max_memory,
+            record,
+            record_rate,
+            point_fields,
+            compression,
+        } => {
+            let budget = budget(max_memory)?;
             let record = match record {
                 Some(dir) => {
                     // The node's parameters, checked as the node checks them.
@@ -307,9 +334,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 }
                 None => None,
             };
-            simulate(scene, duration, report, threads, record)
+            simulate(scene, duration, report, threads, record, budget)
         }
-        Command::Check { scene } => check(scene),
+        Command::Check { scene, max_memory } => check(scene, budget(max_memory)?),
         Command::Reindex { bag, compression } => {
             use crate::record::reindex::{reindex, Reindexed};
             match reindex(&bag, compression)? {
@@ -322,7 +349,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Run { scene, threads, republish_hz, record, compression, ros_args } => {
+        Command::Run { scene, threads, max_memory, republish_hz, record, compression, ros_args } => {
+            budget(max_memory)?; // checked here; the node applies it (parameter max_memory_gib)
             if threads == Some(0) {
                 return Err(input_error("--threads: must be at least 1, got 0"));
             }
@@ -332,7 +360,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             if let Some(dir) = &record {
                 check_new_dir(dir)?;
             }
-            crate::ros::node::run(scene, &ros_args, threads, republish_hz, record.map(|d| (d, compression)))
+            crate::ros::node::run(scene, &ros_args, threads, max_memory, republish_hz, record.map(|d| (d, compression)))
         }
         Command::Replay { bag, rate, looping, start, delay, ros_args } => {
             if !(rate.is_finite() && rate > 0.0) {
@@ -344,13 +372,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let opts = crate::ros::replay::ReplayOptions { rate, looping, start_s: start, delay_s: delay };
             crate::ros::replay::replay(&bag, &opts, &ros_args)
         }
-        Command::Sample { input, radius, iterations, relaxation, out, report } => {
+        Command::Sample { input, radius, iterations, relaxation, out, report, max_memory } => {
+            let budget = budget(max_memory)?;
             let relaxation = match relaxation {
                 RelaxationArg::DensityGradient => Relaxation::DensityGradient,
                 RelaxationArg::Random => Relaxation::Random,
                 RelaxationArg::None => Relaxation::None,
             };
-            crate::sample_tool::run(&input, radius, iterations, relaxation, out.as_deref(), report.as_deref())
+            crate::sample_tool::run(&input, radius, iterations, relaxation, out.as_deref(), report.as_deref(), budget)
         }
         Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, flow_s, out } } => {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -431,6 +460,7 @@ fn simulate(
     report_path: Option<PathBuf>,
     threads: Option<usize>,
     record: Option<SimRecord>,
+    budget: Budget,
 ) -> anyhow::Result<()> {
     use crate::app::{frame_due, next_frame_time};
     use crate::record::{RecordOptions, Recorder};
@@ -454,7 +484,8 @@ fn simulate(
     let threads = pool.current_num_threads();
     let (sim, wall) = pool.install(|| -> anyhow::Result<(Simulation, f64)> {
         let t0 = Instant::now();
-        let mut sim = Simulation::new(&scene).with_context(|| format!("{}: setting up", path.display()))?;
+        let mut sim =
+            Simulation::within(&scene, false, budget).with_context(|| format!("{}: setting up", path.display()))?;
         let config =
             record.as_ref().map_or_else(|| crate::params::Config::defaults(path.clone()), |r| r.config.clone());
         let layout = config.layout();
@@ -541,24 +572,34 @@ fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
     Some(b)
 }
 
-fn check(path: PathBuf) -> anyhow::Result<()> {
+/// The budget `--max-memory` gives (GiB), else half the memory available.
+fn budget(max_memory: Option<f64>) -> anyhow::Result<Budget> {
+    match max_memory {
+        Some(g) if !(g.is_finite() && g > 0.0) => {
+            Err(input_error(format!("--max-memory: must be a positive number of GiB, got {g}")))
+        }
+        g => Ok(Budget::given(g, "--max-memory")),
+    }
+}
+
+fn check(path: PathBuf, budget: Budget) -> anyhow::Result<()> {
     let scene = Scene::load(&path)?;
     let s = &scene.solver;
-    let budget = Budget::of_machine();
     let estimate = budget.check_scene(&scene).map_err(|e| input_error(format!("{}: {e}", path.display())))?;
     let (walls, offset) = container_walls(&scene);
-    let bodies = check_bodies(&scene).with_context(|| format!("{}: building the bodies", path.display()))?;
+    let bodies = check_bodies(&scene, budget).with_context(|| format!("{}: building the bodies", path.display()))?;
     println!("{}: valid scene `{}`", path.display(), scene.name);
     println!("  fluid particles     {}", scene.fluid_particle_count());
     println!("  boundary particles  {} (container walls, {offset:.3e} m behind the interior)", walls.len());
     println!(
-        "  memory estimate     {:.0} MiB at most ({:.3e} fluid, {:.3e} wall and {:.3e} primitive body particles \
-         at most; budget {:.0} MiB, half the memory available)",
-        estimate.bytes() / (1024.0 * 1024.0),
+        "  memory estimate     {} at most ({:.3e} fluid, {:.3e} wall and {:.3e} primitive body particles \
+         at most; budget {}, {})",
+        human(estimate.bytes()),
         estimate.fluid_particles,
         estimate.wall_particles,
         estimate.body_particles,
-        budget.bytes / (1024.0 * 1024.0)
+        human(budget.bytes),
+        budget.why
     );
     println!("  particle radius     {} m, support h = {} m", s.particle_radius, s.support_radius());
     println!("  speed of sound      {:.3} m/s", s.speed_of_sound);

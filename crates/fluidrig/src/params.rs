@@ -4,6 +4,7 @@
 //! these values into `rcl_interfaces` ones.
 
 use crate::msgs::cloud::{CloudLayout, Extra, Oversize};
+use fluidrig_sim::budget::Budget;
 use std::path::{Path, PathBuf};
 
 /// A parameter value, typed as ROS 2 types them.
@@ -45,10 +46,12 @@ pub struct Config {
     pub(crate) real_time_factor: f64,
     pub(crate) start_paused: bool,
     pub(crate) world_frame: String,
+    /// GiB a scene and the bodies spawned into it may take; 0: half the memory available.
+    pub(crate) max_memory_gib: f64,
 }
 
 /// Parameter names, in the order they are declared.
-pub const PARAMETERS: [&str; 9] = [
+pub const PARAMETERS: [&str; 10] = [
     "scene",
     "publish_rate",
     "point_fields",
@@ -58,6 +61,7 @@ pub const PARAMETERS: [&str; 9] = [
     "real_time_factor",
     "start_paused",
     "world_frame",
+    "max_memory_gib",
 ];
 
 /// Parameters that take effect only at start.
@@ -84,6 +88,7 @@ impl Config {
             real_time_factor: 1.0,
             start_paused: false,
             world_frame: "world".into(),
+            max_memory_gib: 0.0,
         }
     }
 
@@ -145,6 +150,10 @@ impl Config {
                 ParamValue::String(s) if !s.is_empty() && !s.starts_with('/') => self.world_frame = s.clone(),
                 _ => return bad("a frame name without a leading `/`"),
             },
+            "max_memory_gib" => match as_f64(v) {
+                Some(g) if g.is_finite() && g >= 0.0 => self.max_memory_gib = g,
+                _ => return bad("GiB >= 0 (0: half the memory available)"),
+            },
             _ => return Err(ParamError::Unknown { name: name.to_string() }),
         }
         Ok(())
@@ -167,8 +176,14 @@ impl Config {
             ),
             "real_time_factor" => ParamValue::Double(self.real_time_factor),
             "start_paused" => ParamValue::Bool(self.start_paused),
+            "max_memory_gib" => ParamValue::Double(self.max_memory_gib),
             _ => ParamValue::String(self.world_frame.clone()),
         }
+    }
+
+    /// The memory budget of the node's simulation.
+    pub fn budget(&self) -> Budget {
+        Budget::given(Some(self.max_memory_gib), "parameter max_memory_gib")
     }
 
     /// How the clouds are packed.

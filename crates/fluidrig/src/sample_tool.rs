@@ -58,13 +58,13 @@ struct Job {
     keep: Box<dyn Fn(&P3) -> bool + Sync>,
 }
 
-fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64) -> anyhow::Result<Vec<Job>> {
+fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64, budget: Budget) -> anyhow::Result<Vec<Job>> {
     let mut jobs = Vec::new();
     for s in shapes {
         // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
         let fits = |area: f64| {
             let what = format!("{}: a collision shape of {area:.3e} m^2", s.name);
-            Budget::of_machine()
+            budget
                 .check(&what, max_samples(area, radius), SAMPLE_BYTES)
                 .map_err(|e| crate::error::input_error(e.to_string()))
         };
@@ -114,6 +114,7 @@ pub fn run(
     relaxation: Relaxation,
     out: Option<&Path>,
     report: Option<&Path>,
+    budget: Budget,
 ) -> anyhow::Result<()> {
     let ext = input.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let need_radius = || -> anyhow::Result<f64> {
@@ -127,7 +128,7 @@ pub fn run(
     let (jobs, r) = match ext.as_str() {
         "urdf" => {
             let r = need_radius()?;
-            (jobs_for_shapes(collision_shapes(input, &[])?, r)?, r)
+            (jobs_for_shapes(collision_shapes(input, &[])?, r, budget)?, r)
         }
         "stl" | "obj" | "dae" => {
             let r = need_radius()?;
@@ -138,15 +139,13 @@ pub fn run(
                 link_pose: Isometry3::identity(),
                 shape: ShapeSource::Mesh { path: PathBuf::from(input), scale: [1.0; 3] },
             };
-            (jobs_for_shapes(vec![shape], r)?, r)
+            (jobs_for_shapes(vec![shape], r, budget)?, r)
         }
         "yaml" | "yml" => {
             let scene = Scene::load(input)?;
             let params = fluidrig_sim::bodies::sampling_params(&scene);
             let r = radius.unwrap_or(params.seed.radius);
-            Budget::of_machine()
-                .check_scene(&scene)
-                .map_err(|e| crate::error::input_error(format!("{}: {e}", input.display())))?;
+            budget.check_scene(&scene).map_err(|e| crate::error::input_error(format!("{}: {e}", input.display())))?;
             let sheet = fluidrig_sim::bodies::TankSheet::of(&scene);
             let c = sheet.centre;
             let job = Job {

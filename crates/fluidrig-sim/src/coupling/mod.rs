@@ -68,6 +68,8 @@ pub struct BodySampling<'a> {
     pub(crate) rho0: Real,
     pub(crate) offset: f64,
     pub(crate) params: &'a SamplingParams,
+    /// What a shape's sampling may take.
+    pub(crate) budget: Budget,
 }
 
 /// The rigid world and the bodies' boundary particles.
@@ -164,10 +166,11 @@ impl Coupling {
         rho0: Real,
         offset: f64,
         params: &SamplingParams,
+        budget: Budget,
     ) -> Result<Coupling, String> {
         let mut c = Coupling::empty(scene);
         for b in &scene.bodies {
-            let how = BodySampling { package_paths: &scene.package_paths, kernel, rho0, offset, params };
+            let how = BodySampling { package_paths: &scene.package_paths, kernel, rho0, offset, params, budget };
             c.add_body(b, &how, src)?;
         }
         Ok(c)
@@ -188,7 +191,7 @@ impl Coupling {
     }
 
     fn try_add_body(&mut self, b: &Body, how: &BodySampling, src: &mut BoundarySource) -> Result<(), String> {
-        let BodySampling { package_paths, kernel, rho0, offset, params } = *how;
+        let BodySampling { package_paths, kernel, rho0, offset, params, budget } = *how;
         let body_pose = crate::assets::pose(b.position, b.rpy);
         let first = self.bodies.len();
         let (groups, joints) = match &b.source {
@@ -221,9 +224,7 @@ impl Coupling {
                 // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
                 let fits = |area: f64| {
                     let what = format!("body `{}`: a collision shape of {area:.3e} m^2", g.name);
-                    Budget::of_machine()
-                        .check(&what, max_samples(area, params.seed.radius), SAMPLE_BYTES)
-                        .map_err(|e| e.to_string())
+                    budget.check(&what, max_samples(area, params.seed.radius), SAMPLE_BYTES).map_err(|e| e.to_string())
                 };
                 let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
                     ShapeSource::Primitive(p) => {

@@ -84,7 +84,7 @@ impl Physics {
     pub fn reset(&mut self, scope: ResetScope) -> Result<(), String> {
         let keep_spawned = !scope.spawned;
         if scope.state {
-            let mut sim = Simulation::new_editable(&self.scene).map_err(|e| e.to_string())?;
+            let mut sim = Simulation::within(&self.scene, true, self.config.budget()).map_err(|e| e.to_string())?;
             if keep_spawned {
                 for b in self.sim.spawned.clone() {
                     sim.spawn(b).map_err(|e| e.to_string())?;
@@ -156,10 +156,11 @@ impl Physics {
         c.set(name, v).map_err(|e| e.to_string())?;
         if name == "scene" {
             let scene = Scene::load(&c.scene).map_err(|e| e.to_string())?;
-            let sim = Simulation::new_editable(&scene).map_err(|e| e.to_string())?;
+            let sim = Simulation::within(&scene, true, c.budget()).map_err(|e| e.to_string())?;
             self.scene = scene;
             self.replace(sim);
         }
+        self.sim.budget = c.budget();
         self.config = c;
         self.restart_pacing();
         self.regrid_frames();

@@ -34,7 +34,7 @@ pub const NODE_NAME: &str = "fluidrig";
 
 /// The node's configuration from `--ros-args` (unknown parameters are warned about),
 /// with the scene given on the command line, if any.
-fn configure(ros: &RosArgs, scene_arg: Option<PathBuf>) -> anyhow::Result<Config> {
+fn configure(ros: &RosArgs, scene_arg: Option<PathBuf>, max_memory: Option<f64>) -> anyhow::Result<Config> {
     let mut config = Config::defaults(default_scene());
     for (name, v) in &ros.params {
         if PARAMETERS.contains(&name.as_str()) {
@@ -48,6 +48,9 @@ fn configure(ros: &RosArgs, scene_arg: Option<PathBuf>) -> anyhow::Result<Config
     }
     if let Some(s) = scene_arg {
         config.scene = s;
+    }
+    if let Some(g) = max_memory {
+        config.max_memory_gib = g;
     }
     Ok(config)
 }
@@ -84,20 +87,21 @@ pub fn run(
     scene_arg: Option<PathBuf>,
     ros_args: &[String],
     threads: Option<usize>,
+    max_memory: Option<f64>,
     republish_hz: Option<f64>,
     record: Option<(PathBuf, ChunkCompression)>,
 ) -> anyhow::Result<()> {
     let ros = RosArgs::parse(ros_args, NODE_NAME).map_err(|e| input_error(e.to_string()))?;
     let node_name = ros.node_name.clone().unwrap_or_else(|| NODE_NAME.to_string());
     let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
-    let config = configure(&ros, scene_arg)?;
+    let config = configure(&ros, scene_arg, max_memory)?;
     let scene = Scene::load(&config.scene)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         pool = pool.num_threads(n);
     }
     let pool = pool.build().context("cannot start the worker threads")?;
-    let sim = pool.install(|| Simulation::new_editable(&scene))?;
+    let sim = pool.install(|| Simulation::within(&scene, true, config.budget()))?;
     eprintln!(
         "fluidrig: scene `{}`: {} fluid particles, {} bodies",
         scene.name,
