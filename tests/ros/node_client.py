@@ -228,6 +228,23 @@ def main_full(c, n_fluid, dt):
     bad.resource_string, bad.uri = "", ""
     r = c.call("spawn_entity", bad)
     check(r.result.result == SpawnEntity.Response.NO_RESOURCE, f"no resource: NO_RESOURCE: {r.result.error_message}")
+    # Issue 22: a NaN collision origin once deleted the whole fluid, a 1e7 m box aborted the
+    # node. Both are refused, and the fluid the node holds stays.
+    t_before = time.monotonic()
+    width = c.wait_for("a cloud before the bad spawns", lambda: next((m.width for tm, m in reversed(c.clouds)
+                                                                      if tm > t_before), None))
+    bad.resource_string = FLOATER_URDF.replace("<collision>", '<collision><origin xyz="nan 0 0"/>')
+    r = c.call("spawn_entity", bad)
+    check(r.result.result == SpawnEntity.Response.RESOURCE_PARSE_ERROR and "origin must be finite" in r.result.error_message,
+          f"NaN origin: RESOURCE_PARSE_ERROR: {r.result.error_message}")
+    bad.resource_string = FLOATER_URDF.replace('size="0.05 0.05 0.05"', 'size="1e7 1e7 1e7"')
+    r = c.call("spawn_entity", bad)
+    check(r.result.result == Result.RESULT_OPERATION_FAILED and "memory budget" in r.result.error_message,
+          f"1e7 m box: OPERATION_FAILED over the memory budget: {r.result.error_message}")
+    t_after = time.monotonic()
+    after = c.wait_for("a cloud after the bad spawns", lambda: next((m.width for tm, m in reversed(c.clouds)
+                                                                     if tm > t_after), None))
+    check(after == width, f"the fluid is kept: {width} particles before the bad spawns, {after} after")
     r = c.call("get_simulation_state", GetSimulationState.Request())
     check(r.state.state == SimulationState.STATE_PLAYING, "the node is still up and playing after bad requests")
 
