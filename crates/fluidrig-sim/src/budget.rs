@@ -5,7 +5,7 @@
 //! block of 5e10 particles, a URDF box of 1e7 m) made the allocator abort the process,
 //! the running node included.
 
-use crate::scene::{BodySource, Scene};
+use crate::scene::{BodySource, Primitive, Scene};
 
 /// Peak bytes per fluid particle of a run (struct of arrays, sort buffers, neighbour
 /// lists): 334-370 measured at 1M particles (`fluidrig bench speed`), rounded up.
@@ -73,13 +73,12 @@ impl Estimate {
         let fluid = scene
             .fluid_blocks
             .iter()
-            .map(|b| (0..3).map(|a| ((b.max[a] - b.min[a]) / spacing).floor().max(0.0)).product::<f64>())
+            // The lattice the simulation fills, multiplied in f64: a block too large to
+            // build must not overflow the count that refuses it.
+            .map(|b| b.lattice_counts(spacing).iter().map(|&n| n as f64).product::<f64>())
             .sum();
-        let container_area = {
-            let c = &scene.container;
-            let s = [0, 1, 2].map(|a| c.max[a] - c.min[a]);
-            2.0 * (s[0] * s[1] + s[1] * s[2] + s[2] * s[0])
-        };
+        let c = &scene.container;
+        let container_area = Primitive::Box { size: [0, 1, 2].map(|a| c.max[a] - c.min[a]) }.area();
         let bodies = scene
             .bodies
             .iter()
@@ -128,6 +127,12 @@ impl Budget {
         } else {
             Err(OverBudget { what: what.to_string(), count, need, budget: *self })
         }
+    }
+
+    /// Refuses to sample a surface of `area` at Poisson radius `radius` (nor to build a
+    /// mesh's bucket grid for it) beyond the budget; `what` names the shape.
+    pub fn check_shape(&self, what: &str, area: f64, radius: f64) -> Result<(), OverBudget> {
+        self.check(&format!("{what}: a collision shape of {area:.3e} m^2"), max_samples(area, radius), SAMPLE_BYTES)
     }
 
     /// Refuses a scene whose fluid and walls would not fit.

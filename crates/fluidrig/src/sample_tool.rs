@@ -4,7 +4,7 @@
 use anyhow::Context;
 use fluidrig_sim::assets::mesh::load_mesh;
 use fluidrig_sim::assets::{collision_shapes, CollisionShape, ShapeSource};
-use fluidrig_sim::budget::{max_samples, Budget, SAMPLE_BYTES};
+use fluidrig_sim::budget::Budget;
 use fluidrig_sim::scene::Scene;
 use fluidrig_sph::sampling::level_set::{LevelSet, P3};
 use fluidrig_sph::sampling::mesh::MeshLevelSet;
@@ -62,12 +62,8 @@ fn jobs_for_shapes(shapes: Vec<CollisionShape>, radius: f64, budget: Budget) -> 
     let mut jobs = Vec::new();
     for s in shapes {
         // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
-        let fits = |area: f64| {
-            let what = format!("{}: a collision shape of {area:.3e} m^2", s.name);
-            budget
-                .check(&what, max_samples(area, radius), SAMPLE_BYTES)
-                .map_err(|e| crate::error::input_error(e.to_string()))
-        };
+        let fits =
+            |area| budget.check_shape(&s.name, area, radius).map_err(|e| crate::error::input_error(e.to_string()));
         let (kind, level_set, area, signed): (String, Box<dyn LevelSet>, Option<f64>, bool) = match &s.shape {
             ShapeSource::Primitive(p) => {
                 fits(p.area())?;

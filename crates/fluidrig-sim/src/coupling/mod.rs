@@ -10,7 +10,7 @@
 use crate::assets::mesh::load_mesh;
 use crate::assets::{load_robot, load_robot_text, JointKind, ShapeSource};
 use crate::bodies::sample_cached;
-use crate::budget::{max_samples, Budget, SAMPLE_BYTES};
+use crate::budget::Budget;
 use crate::rigid::{BodyInit, ColliderShape, MassSpec, RigidWorld};
 use crate::scene::{Body, BodySource, Scene};
 use fluidrig_sph::boundary_akinci2012::{akinci_psi, BoundarySource};
@@ -222,10 +222,8 @@ impl Coupling {
             let mut shapes = Vec::new();
             for (shape_pose, shape) in &g.shapes {
                 // Nothing is sampled (nor a mesh's bucket grid built) that would not fit.
-                let fits = |area: f64| {
-                    let what = format!("body `{}`: a collision shape of {area:.3e} m^2", g.name);
-                    budget.check(&what, max_samples(area, params.seed.radius), SAMPLE_BYTES).map_err(|e| e.to_string())
-                };
+                let what = format!("body `{}`", g.name);
+                let fits = |area| budget.check_shape(&what, area, params.seed.radius).map_err(|e| e.to_string());
                 let (ls, key, collider): (Box<dyn LevelSet>, String, ColliderShape) = match shape {
                     ShapeSource::Primitive(p) => {
                         fits(p.area())?;
