@@ -25,6 +25,9 @@ pub struct Report {
     pub(crate) active_fraction: f64,
     /// Steps an adaptive mode halved to keep a particle under the speed and CFL bounds.
     pub(crate) dt_reductions: u64,
+    /// DFSPH's pressure solves (absent under WCSPH).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pressure_solves: Option<SolveSummary>,
     /// FNV-1a of the final particle ids, positions and velocities, as hex.
     pub(crate) state_hash: String,
     pub(crate) probes: Vec<ProbeSeries>,
@@ -39,8 +42,27 @@ pub struct Counts {
     pub escaped: u64,
 }
 
+/// Iterations and final errors of DFSPH's two solves over the run's steps; errors are
+/// fractions of the rest density (the density solve's mean predicted compression, the
+/// divergence-free solve's mean compression rate times dt).
+#[derive(Debug, Clone, Serialize)]
+pub struct SolveSummary {
+    pub density_iterations_mean: f64,
+    pub density_iterations_max: u32,
+    pub divergence_iterations_mean: f64,
+    pub divergence_iterations_max: u32,
+    pub density_error_mean: f64,
+    pub divergence_error_mean: f64,
+    /// Steps where a solve stopped at `max_iterations` short of its tolerance.
+    pub unconverged_steps: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_unconverged: Option<String>,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct SolverSummary {
+    /// `wcsph` or `dfsph`.
+    pub(crate) method: &'static str,
     pub(crate) particle_radius_m: f64,
     pub(crate) support_radius_m: f64,
     pub(crate) particle_mass_kg: f64,
@@ -86,6 +108,7 @@ impl Report {
                 escaped: w.escaped,
             },
             solver: SolverSummary {
+                method: sim.scene.solver.method.name(),
                 particle_radius_m: sim.scene.solver.particle_radius,
                 support_radius_m: w.params.h as f64,
                 particle_mass_kg: w.params.mass as f64,
@@ -100,6 +123,20 @@ impl Report {
             time_stepping: sim.stepper.mode().to_string(),
             active_fraction: sim.active_fraction(),
             dt_reductions: st.reductions,
+            pressure_solves: sim.world.dfsph.is_some().then(|| {
+                let s = &sim.solve_stats;
+                let n = s.steps.max(1) as f64;
+                SolveSummary {
+                    density_iterations_mean: s.density_iterations as f64 / n,
+                    density_iterations_max: s.density_max,
+                    divergence_iterations_mean: s.divergence_iterations as f64 / n,
+                    divergence_iterations_max: s.divergence_max,
+                    density_error_mean: s.density_error_sum / n,
+                    divergence_error_mean: s.divergence_error_sum / n,
+                    unconverged_steps: s.unconverged,
+                    first_unconverged: s.first_unconverged.clone(),
+                }
+            }),
             state_hash: format!("{:016x}", sim.state_hash()),
             probes: sim.probes.series(),
             timing: Timing { threads, wall_s, phases_s, us_per_particle_step: stepping * 1e6 / (steps * particles) },

@@ -7,8 +7,9 @@ use crate::bodies::{container_walls, sampling_params, to_vec3, wall_sheet_offset
 use crate::budget::Budget;
 use crate::coupling::Coupling;
 use crate::probes::ProbeSet;
-use crate::scene::{ProbeKind, Scene};
+use crate::scene::{Method, ProbeKind, Scene};
 use fluidrig_sph::boundary_akinci2012::{akinci_psi, BoundarySource, STATIC};
+use fluidrig_sph::dfsph::Solve;
 use fluidrig_sph::kernel::CubicSpline;
 use fluidrig_sph::time::{DtLimit, Stepper};
 use fluidrig_sph::util::{Fnv1a, SplitMix64};
@@ -27,12 +28,14 @@ pub enum Phase {
     /// Activity (individual steps) and the neighbour lists with their density sums.
     Neighbours,
     Density,
+    /// DFSPH's two pressure solves.
+    Pressure,
     Probes,
 }
 
 impl Phase {
     /// All phases in order.
-    pub const ALL: [Phase; 8] = [
+    pub const ALL: [Phase; 9] = [
         Phase::Forces,
         Phase::StepSize,
         Phase::Integrate,
@@ -40,6 +43,7 @@ impl Phase {
         Phase::Sort,
         Phase::Neighbours,
         Phase::Density,
+        Phase::Pressure,
         Phase::Probes,
     ];
     /// Name in reports.
@@ -52,6 +56,7 @@ impl Phase {
             Phase::Sort => "sort",
             Phase::Neighbours => "neighbours",
             Phase::Density => "density",
+            Phase::Pressure => "pressure",
             Phase::Probes => "probes",
         }
     }
@@ -112,6 +117,46 @@ impl Default for DtStats {
     }
 }
 
+/// What DFSPH's solves did over a run.
+#[derive(Debug, Clone, Default)]
+pub struct SolveStats {
+    pub steps: u64,
+    pub density_iterations: u64,
+    pub density_max: u32,
+    pub divergence_iterations: u64,
+    pub divergence_max: u32,
+    /// Sums over steps of each solve's final error (fractions of rho0).
+    pub density_error_sum: f64,
+    pub divergence_error_sum: f64,
+    /// Steps in which a solve stopped at its iteration limit short of its tolerance.
+    pub unconverged: u64,
+    /// The first such step, said in words.
+    pub first_unconverged: Option<String>,
+}
+
+impl SolveStats {
+    fn add(&mut self, density: Solve, divergence: Solve, step: u64, t: f64) {
+        self.steps += 1;
+        self.density_iterations += density.iterations as u64;
+        self.density_max = self.density_max.max(density.iterations);
+        self.divergence_iterations += divergence.iterations as u64;
+        self.divergence_max = self.divergence_max.max(divergence.iterations);
+        self.density_error_sum += density.error;
+        self.divergence_error_sum += divergence.error;
+        if !(density.converged && divergence.converged) {
+            self.unconverged += 1;
+            if self.first_unconverged.is_none() {
+                let (which, s) = if density.converged { ("divergence-free", divergence) } else { ("density", density) };
+                self.first_unconverged = Some(format!(
+                    "step {step} (t = {t:.6} s): the {which} solve stopped at its {} iterations with error {:.4} %",
+                    s.iterations,
+                    100.0 * s.error
+                ));
+            }
+        }
+    }
+}
+
 /// Largest compression rho / rho0 - 1 a run may reach before it is stopped as blown
 /// up: density doubled. WCSPH is tuned (c_s about 10 v_max) for errors near 1 %, and
 /// Tait's pressure at twice the rest density is 127 B, hundreds of times any pressure
@@ -133,6 +178,8 @@ pub struct Simulation {
     pub steps: u64,
     pub fluid_initial: usize,
     pub dt_stats: DtStats,
+    /// DFSPH's solves (all zero under WCSPH).
+    pub solve_stats: SolveStats,
     pub phase_times: PhaseTimes,
     /// Steps of the damped run before t = 0.
     pub(crate) settle_steps: u64,
@@ -250,6 +297,9 @@ impl Simulation {
         if matches!(scene.time_stepping, Stepper::Individual(_)) {
             world.enable_individual_steps();
         }
+        if let Method::Dfsph(p) = scene.solver.method {
+            world.enable_dfsph(p);
+        }
         if let Some(c) = &coupling {
             world.body_moves = c.bodies.iter().map(|b| b.dynamic).collect();
             c.update_boundary(&mut world);
@@ -271,6 +321,7 @@ impl Simulation {
             steps: 0,
             fluid_initial,
             dt_stats: DtStats::default(),
+            solve_stats: SolveStats::default(),
             phase_times: PhaseTimes::default(),
             settle_steps: 0,
             all_active: false,
@@ -299,6 +350,7 @@ impl Simulation {
         self.t = 0.0;
         self.steps = 0;
         self.dt_stats = DtStats::default();
+        self.solve_stats = SolveStats::default();
         self.phase_times = PhaseTimes::default();
         Ok(())
     }
@@ -313,10 +365,11 @@ impl Simulation {
     pub fn step(&mut self, max_dt: f64) -> Result<f64, SimError> {
         let w = &mut self.world;
         let pt = &mut self.phase_times;
+        let dfsph = w.dfsph.is_some();
         let blow_up = |dt: f64, cause: String| SimError::BlowUp { step: self.steps + 1, t: self.t + dt, cause };
         pt.time(Phase::Forces, || w.compute_accelerations());
         let (h, c) = (w.params.h as f64, w.params.sound_speed as f64);
-        let (dt, limit, a_max) = pt.time(Phase::StepSize, || {
+        let (dt, mut limit, a_max) = pt.time(Phase::StepSize, || {
             let (v_max, a_max) = (w.max_speed() as f64, w.max_accel() as f64);
             let (dt, limit) = self.stepper.next_dt(h, c, v_max, a_max);
             (dt, limit, a_max)
@@ -331,13 +384,24 @@ impl Simulation {
                 ),
             ));
         }
+        // DFSPH's velocity condition holds for the predicted velocities too (gravity
+        // over a long step is most of a falling particle's speed).
+        if let (true, Stepper::GlobalCfl(cfl)) = (dfsph, &self.stepper) {
+            let bound = cfl.lambda_v * h;
+            let v_pred = pt.time(Phase::StepSize, || w.max_speed_after(dt as Real) as f64);
+            if v_pred * dt > bound {
+                dt = (bound / v_pred).max(cfl.dt_min);
+                limit = DtLimit::Velocity;
+            }
+        }
         // WCSPH assumes flow far slower than sound, and no particle may cross a large
         // part of its neighbourhood in one step (the CFL bound; lambda_v = 0.1 keeps it
         // to a tenth of h, so half of h is far past it). Checked on the velocities the
         // step would give, before it is taken.
         loop {
             let v_new = pt.time(Phase::StepSize, || w.max_speed_after(dt as Real) as f64);
-            if v_new <= c && v_new * dt <= 0.5 * h {
+            let too_fast = !dfsph && v_new > c;
+            if !too_fast && v_new * dt <= 0.5 * h {
                 break;
             }
             if self.stepper.adapts() && 0.5 * dt >= self.stepper.dt_min() {
@@ -345,7 +409,7 @@ impl Simulation {
                 self.dt_stats.reductions += 1;
                 continue;
             }
-            let what = if v_new > c {
+            let what = if too_fast {
                 format!("faster than the speed of sound {c:.3} m/s")
             } else {
                 format!("{:.2} support radii in one step (CFL bound 0.5)", v_new * dt / h)
@@ -358,7 +422,29 @@ impl Simulation {
                 ),
             ));
         }
-        pt.time(Phase::Integrate, || w.integrate(dt as Real));
+        let density_solve = if dfsph {
+            let solve = pt.time(Phase::Pressure, || {
+                w.predict_velocities(dt as Real);
+                w.solve_density(dt as Real)
+            });
+            // The solve's pressures may speed particles up past the bound.
+            let v_new = w.max_speed() as f64;
+            if !(v_new * dt <= 0.5 * h) {
+                return Err(blow_up(
+                    dt,
+                    format!(
+                        "after the pressure solve a fluid particle would move at {v_new:.3} m/s, {:.2} support \
+                         radii in one step (CFL bound 0.5); the step {dt:.3e} s is too large for this flow",
+                        v_new * dt / h
+                    ),
+                ));
+            }
+            pt.time(Phase::Integrate, || w.advance_positions(dt as Real));
+            solve
+        } else {
+            pt.time(Phase::Integrate, || w.integrate(dt as Real));
+            None
+        };
         // Bodies are held where they are while the fluid settles before t = 0.
         if let Some(c) = self.coupling.as_mut().filter(|_| !self.settling) {
             pt.time(Phase::Rigid, || {
@@ -386,6 +472,10 @@ impl Simulation {
             w.build_lists();
         });
         pt.time(Phase::Density, || w.compute_densities());
+        if let Some(density) = density_solve {
+            let divergence = pt.time(Phase::Pressure, || w.solve_divergence(dt as Real)).unwrap_or_default();
+            self.solve_stats.add(density, divergence, self.steps + 1, self.t + dt);
+        }
         let (worst, rho) = w.max_compression();
         if !(worst <= DENSITY_RUNAWAY) {
             return Err(blow_up(

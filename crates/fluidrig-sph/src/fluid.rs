@@ -19,6 +19,9 @@ pub struct FluidParticles {
     /// Pressure from the equation of state, unclamped, over density squared: p / rho^2,
     /// the form the pressure force uses per pair (see [`Self::pressure`]).
     pub(crate) p_rho2: Vec<Real>,
+    /// DFSPH's divergence-free pressure of each particle from the last step (its warm
+    /// start), m^2/s^2; empty under WCSPH.
+    pub(crate) kappa_v: Vec<Real>,
     /// Stable identity of each particle across reorderings.
     pub id: Vec<u32>,
     /// Per-particle step state, under individual time steps only.
@@ -75,6 +78,9 @@ impl FluidParticles {
         words_of(&mut self.rho, order, words);
         words_of(&mut self.p_rho2, order, words);
         words_of(&mut self.id, order, words);
+        if !self.kappa_v.is_empty() {
+            words_of(&mut self.kappa_v, order, words);
+        }
         if let Some(s) = &mut self.steps {
             words_of(&mut s.age, order, words);
             words_of(&mut s.drho, order, words);

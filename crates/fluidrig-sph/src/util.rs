@@ -1,5 +1,7 @@
 //! Small helpers with no physics in them.
 
+use rayon::prelude::*;
+
 /// SplitMix64 (Steele, Lea and Flood 2014): a tiny, seedable, portable generator, so a
 /// scene's seed gives the same numbers on every machine and build.
 #[derive(Debug, Clone)]
@@ -63,4 +65,15 @@ pub fn interpolate(t: &[f64], v: &[f64], tq: f64) -> Option<f64> {
     let span = t[i] - t[i - 1];
     let w = if span > 0.0 { (tq - t[i - 1]) / span } else { 0.0 };
     Some(v[i - 1] * (1.0 - w) + v[i] * w)
+}
+
+/// Sums `f(i)` over `0..n` in fixed chunks so the result does not depend on the
+/// thread count (floating-point addition is not associative).
+pub fn deterministic_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    const CHUNK: usize = 4096;
+    let parts: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
+        .collect();
+    parts.iter().sum()
 }

@@ -104,6 +104,9 @@ pub struct ForceInputs<'a> {
     pub(crate) lists: &'a NeighbourLists,
     pub(crate) boundary: &'a BoundaryParticles,
     pub(crate) body_com: &'a [Vec3],
+    /// Whether the pass adds the pressure terms (false for DFSPH's non-pressure forces:
+    /// gravity, viscosity and boundary friction).
+    pub(crate) pressure: bool,
 }
 
 /// Returns the force and torque of the fluid on each body (f64 sums).
@@ -118,7 +121,14 @@ pub fn compute_accelerations(f: &mut FluidParticles, w: ForceInputs) -> Vec<[V64
     let visc_c = 2.0 * prm.alpha * h * c;
     let nb = w.body_com.len();
     let coms = w.body_com;
-    let (x, v, rho, p_rho2) = (&f.x, &f.v, &f.rho, &f.p_rho2);
+    let zeros;
+    let p_rho2 = if w.pressure {
+        &f.p_rho2
+    } else {
+        zeros = vec![0.0; f.len()];
+        &zeros
+    };
+    let (x, v, rho) = (&f.x, &f.v, &f.rho);
     let (bx, bv, psi, bbody) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi, &w.boundary.body);
     // Density rates only where individual steps need them.
     let (active, drho) = match f.steps.as_mut() {

@@ -2,11 +2,13 @@
 //! densities, forces and integration, its boundary, and the fluid's forces on bodies.
 
 use crate::boundary_akinci2012::{BoundaryParticles, BoundarySource};
+use crate::dfsph::{Dfsph, DfsphParams, Solve, SolveInputs};
 use crate::fluid::FluidParticles;
 use crate::grid::{Grid, DROP};
 use crate::kernel::CubicSpline;
 use crate::neighbours::{self, NeighbourLists};
 use crate::time::individual_steps::ParticleSteps;
+pub use crate::util::deterministic_sum;
 use crate::wcsph::{self, WcsphParams};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -36,6 +38,11 @@ pub struct FluidWorld {
     /// Whether each body moves (its force sums must then be complete every step; a
     /// body not listed counts as moving).
     pub body_moves: Vec<bool>,
+    /// The DFSPH solver, when the scene asks for it (else WCSPH).
+    pub dfsph: Option<Dfsph>,
+    /// Under DFSPH: the impulse of the last divergence-free solve on each body (it runs
+    /// after the bodies moved), added to the next step's forces.
+    pending_impulse: Vec<[nalgebra::Vector3<f64>; 2]>,
     pub(crate) grid: Grid,
     pub lists: NeighbourLists,
     /// Particles outside `domain_min..domain_max` are removed and counted here.
@@ -82,6 +89,7 @@ impl FluidWorld {
             a: vec![Vec3::zeros(); n],
             rho: vec![params.rho0; n],
             p_rho2: vec![0.0; n],
+            kappa_v: Vec::new(),
             id: (0..n as u32).collect(),
             steps: None,
         };
@@ -94,6 +102,8 @@ impl FluidWorld {
             body_com: vec![Vec3::zeros(); bodies],
             body_forces: vec![[nalgebra::Vector3::zeros(); 2]; bodies],
             body_moves: vec![true; bodies],
+            dfsph: None,
+            pending_impulse: Vec::new(),
             grid,
             lists: NeighbourLists::default(),
             domain_min,
@@ -134,6 +144,16 @@ impl FluidWorld {
     /// Switches individual time steps on: every particle active and unaged.
     pub fn enable_individual_steps(&mut self) {
         self.fluid.steps = Some(ParticleSteps::new(self.fluid.len()));
+    }
+
+    /// Switches to DFSPH: pressures start at zero, and the factors and pairs' gradients
+    /// are computed for the current lists.
+    pub fn enable_dfsph(&mut self, params: DfsphParams) {
+        let n = self.fluid.len();
+        self.fluid.p_rho2 = vec![0.0; n];
+        self.fluid.kappa_v = vec![0.0; n];
+        self.dfsph = Some(Dfsph::new(params));
+        self.compute_densities();
     }
 
     /// Which particles are active in the coming step under individual steps
@@ -212,13 +232,81 @@ impl FluidWorld {
         }
     }
 
-    /// Pressures, and the densities of inactive particles (see
+    /// Under WCSPH, pressures, and the densities of inactive particles (see
     /// [`wcsph::compute_densities`]); the active ones were summed by [`Self::build_lists`].
+    /// Under DFSPH, what the solves need of the new lists ([`Dfsph::prepare`]).
     pub fn compute_densities(&mut self) {
-        wcsph::compute_densities(&mut self.fluid, self.params);
+        let inputs = SolveInputs {
+            lists: &self.lists,
+            boundary: &self.boundary,
+            rho0: self.params.rho0,
+            mass: self.params.mass,
+        };
+        match self.dfsph.as_mut() {
+            Some(d) => d.prepare(&self.fluid, &self.kernel, inputs),
+            None => wcsph::compute_densities(&mut self.fluid, self.params),
+        }
     }
 
-    /// Accelerations (see [`wcsph::compute_accelerations`]).
+    /// DFSPH's constant-density solve for a step of `dt` (after [`Self::predict_velocities`]):
+    /// the fluid's forces on the bodies become those of the non-pressure pass, the
+    /// solve's pressures and the last divergence-free solve's impulse over `dt`.
+    /// `None` under WCSPH.
+    pub fn solve_density(&mut self, dt: Real) -> Option<Solve> {
+        let d = self.dfsph.as_mut()?;
+        let inputs = SolveInputs {
+            lists: &self.lists,
+            boundary: &self.boundary,
+            rho0: self.params.rho0,
+            mass: self.params.mass,
+        };
+        let out = d.density_solve(&mut self.fluid, dt, inputs);
+        let forces = d.reactions(d.last_pressures(), inputs, &self.body_com);
+        let impulse = std::mem::take(&mut self.pending_impulse);
+        for (b, f) in self.body_forces.iter_mut().enumerate() {
+            for (c, r) in f.iter_mut().enumerate() {
+                *r += forces.get(b).map_or(nalgebra::Vector3::zeros(), |x| x[c]);
+                *r += impulse.get(b).map_or(nalgebra::Vector3::zeros(), |x| x[c] / dt as f64);
+            }
+        }
+        Some(out)
+    }
+
+    /// DFSPH's divergence-free solve for the velocities at the end of a step of `dt`
+    /// (after the lists and [`Self::compute_densities`] of the new positions); its
+    /// impulse on the bodies is kept for the next step. `None` under WCSPH.
+    pub fn solve_divergence(&mut self, dt: Real) -> Option<Solve> {
+        let d = self.dfsph.as_mut()?;
+        let inputs = SolveInputs {
+            lists: &self.lists,
+            boundary: &self.boundary,
+            rho0: self.params.rho0,
+            mass: self.params.mass,
+        };
+        let out = d.divergence_solve(&mut self.fluid, dt, inputs);
+        let mut impulse = d.reactions(&self.fluid.kappa_v, inputs, &self.body_com);
+        for f in &mut impulse {
+            f[0] *= dt as f64;
+            f[1] *= dt as f64;
+        }
+        self.pending_impulse = impulse;
+        Some(out)
+    }
+
+    /// v += dt a: the predicted velocities of DFSPH (the non-pressure accelerations).
+    pub fn predict_velocities(&mut self, dt: Real) {
+        let f = &mut self.fluid;
+        f.v.par_iter_mut().zip(f.a.par_iter()).for_each(|(v, a)| *v += a * dt);
+    }
+
+    /// x += dt v: DFSPH's move after the constant-density solve.
+    pub fn advance_positions(&mut self, dt: Real) {
+        let f = &mut self.fluid;
+        f.x.par_iter_mut().zip(f.v.par_iter()).for_each(|(x, v)| *x += v * dt);
+    }
+
+    /// Accelerations (see [`wcsph::compute_accelerations`]); under DFSPH without the
+    /// pressure terms, which its solves replace.
     pub fn compute_accelerations(&mut self) {
         let inputs = wcsph::ForceInputs {
             kernel: self.kernel,
@@ -226,6 +314,7 @@ impl FluidWorld {
             lists: &self.lists,
             boundary: &self.boundary,
             body_com: &self.body_com,
+            pressure: self.dfsph.is_none(),
         };
         self.body_forces = wcsph::compute_accelerations(&mut self.fluid, inputs);
     }
@@ -301,15 +390,4 @@ impl FluidWorld {
     pub fn first_non_finite(&self) -> Option<usize> {
         (0..self.fluid.len()).into_par_iter().find_first(|&i| !self.fluid.is_finite_at(i))
     }
-}
-
-/// Sums `f(i)` over `0..n` in fixed chunks so the result does not depend on the
-/// thread count (floating-point addition is not associative).
-pub fn deterministic_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
-    const CHUNK: usize = 4096;
-    let parts: Vec<f64> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
-        .collect();
-    parts.iter().sum()
 }

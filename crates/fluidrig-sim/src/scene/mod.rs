@@ -10,6 +10,7 @@ mod validate;
 pub use fluidrig_sph::sampling::level_set::Primitive;
 pub use fluidrig_sph::sampling::Relaxation;
 use fluidrig_sph::time::Stepper;
+use fluidrig_sph::DfsphParams;
 pub use raw::Axis;
 use raw::RawScene;
 use std::path::Path;
@@ -50,9 +51,31 @@ impl FluidBlock {
     }
 }
 
-/// Validated solver settings. `speed_of_sound` is resolved (never `auto` here).
+/// The pressure solver of a scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Weakly compressible SPH: a stiff equation of state, explicit steps bound by
+    /// the speed of sound.
+    Wcsph,
+    /// Divergence-free SPH: two pressure solves per step, steps bound by the flow.
+    Dfsph(DfsphParams),
+}
+
+impl Method {
+    /// Name in scene files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Wcsph => "wcsph",
+            Method::Dfsph(_) => "dfsph",
+        }
+    }
+}
+
+/// Validated solver settings. `speed_of_sound` is resolved (never `auto` here); under
+/// DFSPH it only scales the artificial viscosity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solver {
+    pub method: Method,
     pub particle_radius: f64,
     pub(crate) support_radius_factor: f64,
     pub rest_density: f64,

@@ -170,6 +170,11 @@ pub struct RawFluidBlock {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSolver {
+    /// `wcsph` (the default) or `dfsph`.
+    #[serde(default)]
+    pub(crate) method: RawMethod,
+    /// DFSPH's tolerances; absent ones take their defaults. Only with `method: dfsph`.
+    pub(crate) dfsph: Option<RawDfsph>,
     pub(crate) particle_radius_m: f64,
     #[serde(default = "default_support")]
     pub(crate) support_radius_factor: f64,
@@ -189,6 +194,30 @@ pub struct RawSolver {
     pub(crate) tension: bool,
     #[serde(default)]
     pub(crate) initial_jitter: f64,
+}
+
+/// The pressure solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawMethod {
+    #[default]
+    Wcsph,
+    Dfsph,
+}
+
+/// DFSPH's settings (see `fluidrig_sph::dfsph::DfsphParams`); errors are fractions of
+/// the rest density.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDfsph {
+    pub(crate) max_density_error: Option<f64>,
+    pub(crate) max_divergence_error: Option<f64>,
+    pub(crate) min_density_iterations: Option<u32>,
+    pub(crate) max_iterations: Option<u32>,
+    pub(crate) warm_start: Option<f64>,
+    pub(crate) projected: Option<bool>,
+    pub(crate) omega: Option<f64>,
+    pub(crate) boundary_pressure: Option<f64>,
 }
 
 fn default_support() -> f64 {

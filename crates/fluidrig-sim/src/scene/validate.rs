@@ -3,14 +3,15 @@
 //! particle size). Every error names the file, the field's dotted path and the reason.
 
 use super::raw::{
-    self, RawBody, RawBoundarySampling, RawCfl, RawContainer, RawFluidBlock, RawProbe, RawScene, RawSettle, RawSolver,
-    RawTimeStepping, SoundSpeed,
+    self, RawBody, RawBoundarySampling, RawCfl, RawContainer, RawFluidBlock, RawMethod, RawProbe, RawScene, RawSettle,
+    RawSolver, RawTimeStepping, SoundSpeed,
 };
 use super::{
-    check_entity_name, Body, BodySource, BoundarySampling, Container, FluidBlock, Primitive, Probe, ProbeKind,
+    check_entity_name, Body, BodySource, BoundarySampling, Container, FluidBlock, Method, Primitive, Probe, ProbeKind,
     Relaxation, Scene, SceneError, Settle, Solver,
 };
 use fluidrig_sph::time::{Cfl, Stepper};
+use fluidrig_sph::DfsphParams;
 use std::path::Path;
 
 struct Checker<'a> {
@@ -97,11 +98,7 @@ pub(super) fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<
     let fluid_blocks = c.fluid_blocks(&raw.fluid_blocks, &container, solver.spacing(), tol)?;
     solver.speed_of_sound =
         c.speed_of_sound(raw.solver.speed_of_sound_m_s, sound_factor, gravity, &container, &fluid_blocks)?;
-    let time_stepping = match raw.time_stepping {
-        RawTimeStepping::Constant { dt_s } => Stepper::Constant { dt: c.positive("time_stepping.dt_s", dt_s)? },
-        RawTimeStepping::GlobalCfl(r) => Stepper::GlobalCfl(c.cfl(&r, Cfl::GLOBAL)?),
-        RawTimeStepping::Individual(r) => Stepper::Individual(c.cfl(&r, Cfl::INDIVIDUAL)?),
-    };
+    let time_stepping = c.time_stepping(&raw.time_stepping, &solver.method)?;
     let duration = c.positive("duration_s", raw.duration_s)?;
     let probes = c.probes(&raw.probes, &raw.bodies, &container, tol)?;
     let settle = raw.settle.as_ref().map(|st| c.settle(st)).transpose()?;
@@ -126,6 +123,76 @@ pub(super) fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<
 }
 
 impl Checker<'_> {
+    /// The time-stepping section for the solver's `method`.
+    fn time_stepping(&self, raw: &RawTimeStepping, method: &Method) -> Result<Stepper, SceneError> {
+        let dfsph = matches!(method, Method::Dfsph(_));
+        Ok(match raw {
+            RawTimeStepping::Constant { dt_s } => Stepper::Constant { dt: self.positive("time_stepping.dt_s", *dt_s)? },
+            RawTimeStepping::GlobalCfl(r) if dfsph => {
+                if r.lambda_c.is_some_and(|x| x != f64::INFINITY) {
+                    return Err(self.err(
+                        "time_stepping.lambda_c",
+                        "DFSPH has no speed of sound to limit the step by: leave lambda_c out (or .inf)",
+                    ));
+                }
+                Stepper::GlobalCfl(self.cfl(r, Cfl::DFSPH)?)
+            }
+            RawTimeStepping::GlobalCfl(r) => Stepper::GlobalCfl(self.cfl(r, Cfl::GLOBAL)?),
+            RawTimeStepping::Individual(_) if dfsph => {
+                return Err(self.err(
+                    "time_stepping.mode",
+                    "individual steps are WCSPH's (the paper's Algorithm 3); with method: dfsph use \
+                     global_cfl or constant",
+                ))
+            }
+            RawTimeStepping::Individual(r) => Stepper::Individual(self.cfl(r, Cfl::INDIVIDUAL)?),
+        })
+    }
+
+    /// `solver.method` with `solver.dfsph`.
+    fn method(&self, s: &RawSolver) -> Result<Method, SceneError> {
+        let Some(d) = (s.method == RawMethod::Dfsph).then(|| s.dfsph.clone().unwrap_or_default()) else {
+            if s.dfsph.is_some() {
+                return Err(self.err("solver.dfsph", "is read only with `method: dfsph`"));
+            }
+            return Ok(Method::Wcsph);
+        };
+        let def = DfsphParams::DEFAULT;
+        let fraction = |field: &str, x: Option<f64>, default: f64| match x {
+            None => Ok(default),
+            Some(x) => self.in_range(&format!("solver.dfsph.{field}"), x, 1e-7, 0.1, "a fraction of the rest density"),
+        };
+        let max_iterations = d.max_iterations.unwrap_or(def.max_iterations);
+        if !(1..=10_000).contains(&max_iterations) {
+            return Err(
+                self.err("solver.dfsph.max_iterations", format!("must lie in [1, 10000], got {max_iterations}"))
+            );
+        }
+        let min_density_iterations = d.min_density_iterations.unwrap_or(def.min_density_iterations);
+        if min_density_iterations < 2 || min_density_iterations > max_iterations {
+            return Err(self.err(
+                "solver.dfsph.min_density_iterations",
+                format!("must lie in [2, max_iterations = {max_iterations}], got {min_density_iterations}"),
+            ));
+        }
+        let warm_start = match d.warm_start {
+            None => def.warm_start,
+            Some(x) => {
+                self.in_range("solver.dfsph.warm_start", x, 0.0, 1.0, "a fraction of the last step's pressure")? as f32
+            }
+        };
+        Ok(Method::Dfsph(DfsphParams {
+            max_density_error: fraction("max_density_error", d.max_density_error, def.max_density_error)?,
+            max_divergence_error: fraction("max_divergence_error", d.max_divergence_error, def.max_divergence_error)?,
+            min_density_iterations,
+            max_iterations,
+            warm_start,
+            projected: d.projected.unwrap_or(def.projected),
+            omega: d.omega.unwrap_or(def.omega as f64) as f32,
+            boundary_pressure: d.boundary_pressure.unwrap_or(def.boundary_pressure as f64) as f32,
+        }))
+    }
+
     /// The solver section, but for the speed of sound (which needs the fluid blocks):
     /// it is returned 0, with the factor of `auto`.
     fn solver(&self, s: &RawSolver) -> Result<(Solver, f64), SceneError> {
@@ -151,6 +218,7 @@ impl Checker<'_> {
             self.in_range("solver.initial_jitter", s.initial_jitter, 0.0, 0.5, "a fraction of the particle radius")?;
         let sound_factor = self.positive("solver.speed_of_sound_factor", s.speed_of_sound_factor)?;
         let solver = Solver {
+            method: self.method(s)?,
             particle_radius: r,
             support_radius_factor: support,
             rest_density: rho0,

@@ -49,6 +49,13 @@ impl Cfl {
     /// The paper's numbers for individual steps (half the global ones).
     pub const INDIVIDUAL: Cfl = Cfl { lambda_v: 0.05, lambda_f: 0.025, lambda_c: 0.2, dt_min: 1e-7, dt_max: 1e-2 };
 
+    /// Global steps of DFSPH: the velocity condition alone, 0.2 h (0.4 particle
+    /// diameters at h = 4 r, Bender & Koschier's range); no speed of sound limits the
+    /// step, and the pressure solves bound the pressure accelerations, so neither the
+    /// acoustic nor the force condition applies.
+    pub const DFSPH: Cfl =
+        Cfl { lambda_v: 0.2, lambda_f: f64::INFINITY, lambda_c: f64::INFINITY, dt_min: 1e-7, dt_max: 5e-3 };
+
     /// The step for support radius `h`, sound speed `c`, speed `v` and acceleration
     /// `a`, with the condition that set it (before the dt_min clamp).
     pub fn limit(&self, h: f64, c: f64, v: f64, a: f64) -> (f64, DtLimit) {

@@ -1,0 +1,596 @@
+//! Divergence-free SPH after Bender and Koschier, "Divergence-free smoothed particle
+//! hydrodynamics", SCA 2015, and "Divergence-Free SPH for Incompressible and Viscous
+//! Fluids", IEEE TVCG 23(3), 2017 (METHOD.md section 8), with Akinci 2012 boundary
+//! particles in the density, the factor and both solves.
+//!
+//! Written with volumes V_j = m_j / rho0 (fluid) and V_k = Psi_k / rho0 (boundary) and
+//! densities relative to rho0, so that with G_ij = V_j grad W_ij:
+//!
+//! - factor: a_i = 1 / (|sum_j G_ij + sum_k G_ik|^2 + sum_j |G_ij|^2) (the paper's
+//!   alpha_i / rho_i times rho0^2; 0 for a particle without neighbours)
+//! - density change rate (relative): D_i = sum_j G_ij . (v_i - v_j) + sum_k G_ik . (v_i - v_k)
+//! - a pressure kappa_i (the paper's kappa_i rho0 / rho_i, in m^2/s^2) moves velocities by
+//!   v_i -= dt (sum_j (kappa_i + kappa_j) G_ij + kappa_i sum_k G_ik), which is the pressure
+//!   force -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij with p_i / rho_i^2 = kappa_i / rho0,
+//!   the boundary taking the particle's own pressure (Akinci's mirroring, as SPlisHSPlasH's
+//!   DFSPH does: the factor above assumes exactly that)
+//! - constant-density solve: rho*_i = rho_i / rho0 + dt D_i (predicted velocities), only
+//!   compression corrected: kappa_i = max(rho*_i - 1, 0) a_i / dt^2, until the mean of
+//!   max(rho*_i - 1, 0) is at most `max_density_error`, at least `min_density_iterations`
+//! - divergence-free solve: kappa^v_i = max(D_i, 0) a_i / dt, for particles with a full
+//!   neighbourhood ([`FULL_NEIGHBOURHOOD`]; at the free surface the kernel deficit makes
+//!   D_i meaningless), until dt times the mean of max(D_i, 0) is at most
+//!   `max_divergence_error`
+//! - both solves start from `warm_start` times the last step's pressures (the density
+//!   solve's are the fluid's `p / rho^2` times rho0, which probes read as its pressure)
+//! - the boundary sample k receives m kappa_i G_ik from particle i per unit of time (the
+//!   reaction to the fluid's change of velocity), summed into its body's force and torque.
+//!
+//! Positions do not change during the solves, so each step's pairs' G are computed once
+//! ([`Dfsph::prepare`]) and the iterations read them instead of evaluating the kernel:
+//! a velocity update gathers one value per pair, a rate pass three.
+
+use crate::boundary_akinci2012::{BoundaryParticles, STATIC};
+use crate::fluid::FluidParticles;
+use crate::kernel::CubicSpline;
+use crate::neighbours::{NeighbourLists, BLOCK};
+use crate::util::deterministic_sum;
+use crate::Vec3;
+use rayon::prelude::*;
+
+type V64 = nalgebra::Vector3<f64>;
+
+/// Fewer fluid and boundary neighbours than this and a particle is at the free surface
+/// for the divergence solve (a full neighbourhood at h = 4 r has about 33; the threshold
+/// is SPlisHSPlasH's for 3D).
+pub const FULL_NEIGHBOURHOOD: usize = 20;
+
+/// Settings of the two solves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DfsphParams {
+    /// The constant-density solve stops when the mean predicted compression is at most
+    /// this (a fraction of rho0).
+    pub max_density_error: f64,
+    /// The divergence-free solve stops when dt times the mean compression rate is at
+    /// most this (a fraction of rho0).
+    pub max_divergence_error: f64,
+    /// The constant-density solve runs at least this many iterations.
+    pub min_density_iterations: u32,
+    /// Either solve stops after this many iterations, converged or not.
+    pub max_iterations: u32,
+    /// Fraction of the last step's pressures each solve starts from.
+    pub warm_start: f32,
+    /// Projected Jacobi (a pressure may fall during the solve, never below zero)
+    /// instead of SPlisHSPlasH's, where pressure only grows.
+    pub projected: bool,
+    /// Relaxation of the projected iterations.
+    pub omega: f32,
+    /// A boundary sample's pressure as a multiple of the fluid particle's: 2 mirrors
+    /// it (Akinci 2012, as the WCSPH pass does: the pressure runs on to the wall), 1 is
+    /// SPlisHSPlasH's DFSPH.
+    pub boundary_pressure: f32,
+}
+
+impl DfsphParams {
+    /// Defaults (measured in `fluidrig bench stepping`, see the README).
+    pub const DEFAULT: DfsphParams = DfsphParams {
+        max_density_error: 5e-4,
+        max_divergence_error: 1e-3,
+        min_density_iterations: 2,
+        max_iterations: 100,
+        warm_start: 0.5,
+        projected: true,
+        omega: 0.5,
+        boundary_pressure: 2.0,
+    };
+}
+
+impl Default for DfsphParams {
+    fn default() -> Self {
+        DfsphParams::DEFAULT
+    }
+}
+
+/// How one solve ended.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Solve {
+    pub iterations: u32,
+    /// Its error measure at the end (see [`DfsphParams`]).
+    pub error: f64,
+    /// Whether it reached its tolerance (else it stopped at `max_iterations`).
+    pub converged: bool,
+}
+
+/// G of one block's pairs, in the order of its lists, one array per axis.
+#[derive(Debug, Default, Clone)]
+struct BlockGrads {
+    fluid: [Vec<f32>; 3],
+    bnd: [Vec<f32>; 3],
+}
+
+/// The solver's per-step arrays (the pressures kept between steps live with the
+/// particles, so that the sort permutes them).
+#[derive(Debug, Clone, Default)]
+pub struct Dfsph {
+    pub params: DfsphParams,
+    grads: Vec<BlockGrads>,
+    /// a_i of each particle.
+    factor: Vec<f32>,
+    /// sum_k G_ik of each particle.
+    bnd_sum: Vec<Vec3>,
+    /// sum_k G_ik . v_k of each particle, at the start of a solve.
+    bnd_flux: Vec<f32>,
+    /// Whether each particle has a full neighbourhood.
+    full: Vec<bool>,
+    /// The solve's source term of each particle, then its kappa of the iteration.
+    src: Vec<f32>,
+    k: Vec<f32>,
+    /// The solve's pressure so far.
+    sum_k: Vec<f32>,
+}
+
+/// What the solves read besides the fluid.
+#[derive(Clone, Copy)]
+pub struct SolveInputs<'a> {
+    pub(crate) lists: &'a NeighbourLists,
+    pub(crate) boundary: &'a BoundaryParticles,
+    pub(crate) rho0: f32,
+    pub(crate) mass: f32,
+}
+
+impl Dfsph {
+    /// A solver with `params`.
+    pub fn new(params: DfsphParams) -> Dfsph {
+        Dfsph { params, ..Default::default() }
+    }
+
+    /// The pairs' G, the factors and the boundary sums for the particles' current
+    /// positions and lists.
+    pub fn prepare(&mut self, f: &FluidParticles, kernel: &CubicSpline, w: SolveInputs) {
+        let n = f.len();
+        let lists = w.lists;
+        self.grads.resize_with(lists.blocks.len(), BlockGrads::default);
+        self.factor.resize(n, 0.0);
+        self.bnd_sum.resize(n, Vec3::zeros());
+        self.full.resize(n, false);
+        let vf = w.mass / w.rho0;
+        let mirror = self.params.boundary_pressure;
+        let inv_rho0 = 1.0 / w.rho0;
+        let (x, bx, psi) = (&f.x[..], &w.boundary.x[..], &w.boundary.psi[..]);
+        let wide = lists.path.wide();
+        self.grads
+            .par_iter_mut()
+            .zip(lists.blocks.par_iter())
+            .zip(self.factor.par_chunks_mut(BLOCK))
+            .zip(self.bnd_sum.par_chunks_mut(BLOCK))
+            .zip(self.full.par_chunks_mut(BLOCK))
+            .enumerate()
+            .with_max_len(1)
+            .for_each(|(b, ((((g, blk), factor), bnd_sum), full))| {
+                for axis in 0..3 {
+                    g.fluid[axis].resize(blk.fluid.len(), 0.0);
+                    g.bnd[axis].resize(blk.bnd.len(), 0.0);
+                }
+                for l in 0..factor.len() {
+                    let i = b * BLOCK + l;
+                    let xi = x[i];
+                    let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
+                    let (sum_f, sq) = fluid_grads(kernel, x, xi, &blk.fluid[s..e], vf, g, s, wide);
+                    let mut sum_b = Vec3::zeros();
+                    let (bs, be) = (blk.bnd_off[l] as usize, blk.bnd_off[l + 1] as usize);
+                    for (slot, &kk) in (bs..be).zip(&blk.bnd[bs..be]) {
+                        let kk = kk as usize;
+                        let d = xi - bx[kk];
+                        let gk = kernel.grad(d, d.norm()) * (psi[kk] * inv_rho0);
+                        for axis in 0..3 {
+                            g.bnd[axis][slot] = gk[axis];
+                        }
+                        sum_b += gk;
+                    }
+                    let total = (sum_f + sum_b).dot(&(sum_f + sum_b * mirror)) + sq;
+                    factor[l] = if total > 0.0 && total.is_finite() { 1.0 / total } else { 0.0 };
+                    bnd_sum[l] = sum_b;
+                    full[l] = (e - s) + (be - bs) >= FULL_NEIGHBOURHOOD;
+                }
+            });
+    }
+
+    /// The constant-density solve on the predicted velocities `f.v`; leaves the
+    /// pressures in `f` (its `p / rho^2`). Returns how it ended.
+    pub fn density_solve(&mut self, f: &mut FluidParticles, dt: f32, w: SolveInputs) -> Solve {
+        let p = self.params;
+        let ws = p.warm_start * w.rho0;
+        let start: Vec<f32> = f.p_rho2.par_iter().map(|&x| ws * x.max(0.0)).collect();
+        let rho = std::mem::take(&mut f.rho);
+        let inv_rho0 = 1.0 / w.rho0;
+        let source = |d: f32, i: usize| rho[i] * inv_rho0 + dt * d - 1.0;
+        let out = self.solve(f, start, dt, w, source, 1.0 / (dt * dt), p.min_density_iterations, p.max_density_error);
+        f.rho = rho;
+        f.p_rho2.par_iter_mut().zip(self.sum_k.par_iter()).for_each(|(p, &k)| *p = k * inv_rho0);
+        out
+    }
+
+    /// The divergence-free solve on the velocities `f.v`; keeps its pressures in `f`
+    /// for the next step's warm start. Returns how it ended.
+    pub fn divergence_solve(&mut self, f: &mut FluidParticles, dt: f32, w: SolveInputs) -> Solve {
+        let p = self.params;
+        let ws = p.warm_start;
+        let full = std::mem::take(&mut self.full);
+        let start: Vec<f32> = f
+            .kappa_v
+            .par_iter()
+            .zip(full.par_iter())
+            .map(|(&x, &full)| if full { ws * x.max(0.0) } else { 0.0 })
+            .collect();
+        let source = |d: f32, i: usize| if full[i] { d } else { 0.0 };
+        let out = self.solve(f, start, dt, w, source, 1.0 / dt, 0, p.max_divergence_error / dt as f64);
+        self.full = full;
+        std::mem::swap(&mut f.kappa_v, &mut self.sum_k);
+        Solve { error: out.error * dt as f64, ..out }
+    }
+
+    /// Jacobi iterations: from the pressures `start` (one per particle; kept only where
+    /// the source is positive), until the mean
+    /// of `source(D_i, i)` is at most `tol` after at least `min` iterations (or after
+    /// `max_iterations`), each adding kappa_i = source_i a_i `scale` and moving the
+    /// velocities by it. The pressure reached is left in `self.sum_k`.
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        f: &mut FluidParticles,
+        start: Vec<f32>,
+        dt: f32,
+        w: SolveInputs,
+        source: impl Fn(f32, usize) -> f32 + Sync,
+        scale: f32,
+        min: u32,
+        tol: f64,
+    ) -> Solve {
+        let n = f.len();
+        self.sum_k = start;
+        if n == 0 {
+            return Solve { iterations: 0, error: 0.0, converged: true };
+        }
+        self.src.resize(n, 0.0);
+        self.k.resize(n, 0.0);
+        let lists = w.lists;
+        let wide = lists.path.wide();
+        bnd_flux(&mut self.bnd_flux, n, lists, &self.grads, &w.boundary.v);
+        let passes =
+            Passes { lists, grads: &self.grads, bnd_sum: &self.bnd_sum, mirror: self.params.boundary_pressure, wide };
+        let projected = self.params.projected;
+        let omega = self.params.omega;
+        let mut error = passes.source(&f.v, &self.bnd_flux, &mut self.src, &source, &self.sum_k, projected);
+        if !projected {
+            // Warm start where the velocities compress (SPlisHSPlasH's rule: elsewhere a
+            // last step's pressure would only push the fluid apart, and the iterations,
+            // which only add pressure, could not take it back).
+            let src = &self.src;
+            self.sum_k.par_iter_mut().zip(src.par_iter()).for_each(|(k, &s)| {
+                if s <= 0.0 {
+                    *k = 0.0;
+                }
+            });
+        }
+        if self.sum_k.iter().any(|&k| k != 0.0) {
+            passes.push(&mut f.v, &self.sum_k, dt);
+            error = passes.source(&f.v, &self.bnd_flux, &mut self.src, &source, &self.sum_k, projected);
+        }
+        let mut iterations = 0;
+        while (error > tol || iterations < min) && iterations < self.params.max_iterations {
+            let factor = &self.factor;
+            self.k.par_iter_mut().zip(self.sum_k.par_iter_mut()).zip(self.src.par_iter()).enumerate().for_each(
+                |(i, ((k, sum), &s))| {
+                    if projected {
+                        // Projected Jacobi: the pressure may fall again, never below zero.
+                        let new = (*sum + omega * s * factor[i] * scale).max(0.0);
+                        *k = new - *sum;
+                        *sum = new;
+                    } else {
+                        *k = s.max(0.0) * factor[i] * scale;
+                        *sum += *k;
+                    }
+                },
+            );
+            passes.push(&mut f.v, &self.k, dt);
+            error = passes.source(&f.v, &self.bnd_flux, &mut self.src, &source, &self.sum_k, projected);
+            iterations += 1;
+        }
+        Solve { iterations, error, converged: error <= tol }
+    }
+
+    /// The force and torque about `coms` of the pressures `kappa` (one per particle,
+    /// as left by a solve) on each body: sum over pairs of m kappa_i G_ik at the
+    /// sample, block by block in a fixed order (independent of the thread count).
+    pub fn reactions(&self, kappa: &[f32], w: SolveInputs, coms: &[Vec3]) -> Vec<[V64; 2]> {
+        let nb = coms.len();
+        let m = w.mass as f64 * self.params.boundary_pressure as f64;
+        let (bx, body) = (&w.boundary.x, &w.boundary.body);
+        let per_block: Vec<Vec<[V64; 2]>> = w
+            .lists
+            .blocks
+            .par_iter()
+            .zip(self.grads.par_iter())
+            .enumerate()
+            .map(|(b, (blk, g))| {
+                let mut forces = vec![[V64::zeros(); 2]; nb];
+                if nb == 0 {
+                    return forces;
+                }
+                for l in 0..blk.bnd_off.len().saturating_sub(1) {
+                    let ki = kappa[b * BLOCK + l] as f64;
+                    if ki == 0.0 {
+                        continue;
+                    }
+                    let (bs, be) = (blk.bnd_off[l] as usize, blk.bnd_off[l + 1] as usize);
+                    for (slot, &kk) in (bs..be).zip(&blk.bnd[bs..be]) {
+                        let kk = kk as usize;
+                        if body[kk] == STATIC {
+                            continue;
+                        }
+                        let gk = V64::new(g.bnd[0][slot] as f64, g.bnd[1][slot] as f64, g.bnd[2][slot] as f64);
+                        let force = gk * (m * ki);
+                        let arm = (bx[kk] - coms[body[kk] as usize]).map(|c| c as f64);
+                        let e = &mut forces[body[kk] as usize];
+                        e[0] += force;
+                        e[1] += arm.cross(&force);
+                    }
+                }
+                forces
+            })
+            .collect();
+        let mut total = vec![[V64::zeros(); 2]; nb];
+        for blk in per_block {
+            for (t, f) in total.iter_mut().zip(blk) {
+                t[0] += f[0];
+                t[1] += f[1];
+            }
+        }
+        total
+    }
+
+    /// The pressures the last solve reached, one per particle.
+    pub fn last_pressures(&self) -> &[f32] {
+        &self.sum_k
+    }
+}
+
+/// Particle i's fluid pairs' G into `g.fluid` from `slot` on; returns sum_j G_ij and
+/// sum_j |G_ij|^2.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fluid_grads(
+    kernel: &CubicSpline,
+    x: &[Vec3],
+    xi: Vec3,
+    list: &[u32],
+    vf: f32,
+    g: &mut BlockGrads,
+    slot: usize,
+    wide: bool,
+) -> (Vec3, f32) {
+    let _ = wide;
+    let (mut sum, mut sq) = (Vec3::zeros(), 0.0f32);
+    for (s, &j) in (slot..).zip(list) {
+        let d = xi - x[j as usize];
+        let gj = kernel.grad(d, d.norm()) * vf;
+        for axis in 0..3 {
+            g.fluid[axis][s] = gj[axis];
+        }
+        sum += gj;
+        sq += gj.norm_squared();
+    }
+    (sum, sq)
+}
+
+/// sum_k G_ik . v_k of each particle into `out`.
+fn bnd_flux(out: &mut Vec<f32>, n: usize, lists: &NeighbourLists, grads: &[BlockGrads], bv: &[Vec3]) {
+    out.resize(n, 0.0);
+    out.par_chunks_mut(BLOCK).zip(lists.blocks.par_iter()).zip(grads.par_iter()).for_each(|((out, blk), g)| {
+        for (l, o) in out.iter_mut().enumerate() {
+            let (bs, be) = (blk.bnd_off[l] as usize, blk.bnd_off[l + 1] as usize);
+            let mut s = 0.0;
+            for (slot, &kk) in (bs..be).zip(&blk.bnd[bs..be]) {
+                let v = bv[kk as usize];
+                s += g.bnd[0][slot] * v.x + g.bnd[1][slot] * v.y + g.bnd[2][slot] * v.z;
+            }
+            *o = s;
+        }
+    });
+}
+
+/// The two passes of an iteration over the step's lists and G.
+struct Passes<'a> {
+    lists: &'a NeighbourLists,
+    grads: &'a [BlockGrads],
+    bnd_sum: &'a [Vec3],
+    /// The boundary's share of a particle's pressure.
+    mirror: f32,
+    wide: bool,
+}
+
+impl Passes<'_> {
+    /// v_i -= dt (sum_j (k_i + k_j) G_ij + k_i sum_k G_ik) for every particle.
+    fn push(&self, v: &mut [Vec3], k: &[f32], dt: f32) {
+        let wide = self.wide;
+        v.par_chunks_mut(BLOCK)
+            .zip(self.lists.blocks.par_iter())
+            .zip(self.grads.par_iter())
+            .enumerate()
+            .with_max_len(1)
+            .for_each(|(b, ((v, blk), g))| {
+                for (l, vi) in v.iter_mut().enumerate() {
+                    let i = b * BLOCK + l;
+                    let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
+                    let sum = push_sum(k, i, &blk.fluid[s..e], g, s, wide);
+                    *vi -= (sum + self.bnd_sum[i] * (self.mirror * k[i])) * dt;
+                }
+            });
+    }
+
+    /// `src_i = source(D_i, i)` for every particle, D_i the density change rate of the
+    /// velocities `v` (`flux`: each particle's sum_k G_ik . v_k); returns the mean
+    /// residual (a sum in fixed chunks, independent of the thread count): of max(src, 0),
+    /// or `projected`, of |src| where the pressure `kappa` is positive.
+    fn source(
+        &self,
+        v: &[Vec3],
+        flux: &[f32],
+        src: &mut [f32],
+        source: &(impl Fn(f32, usize) -> f32 + Sync),
+        kappa: &[f32],
+        projected: bool,
+    ) -> f64 {
+        let wide = self.wide;
+        src.par_chunks_mut(BLOCK)
+            .zip(self.lists.blocks.par_iter())
+            .zip(self.grads.par_iter())
+            .enumerate()
+            .with_max_len(1)
+            .for_each(|(b, ((src, blk), g))| {
+                for (l, out) in src.iter_mut().enumerate() {
+                    let i = b * BLOCK + l;
+                    let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
+                    let d = rate_sum(v, i, &blk.fluid[s..e], g, s, wide) + v[i].dot(&self.bnd_sum[i]) - flux[i];
+                    *out = source(d, i);
+                }
+            });
+        let n = src.len();
+        let residual = |i: usize| {
+            let s = src[i] as f64;
+            if projected && kappa[i] > 0.0 {
+                s.abs()
+            } else {
+                s.max(0.0)
+            }
+        };
+        deterministic_sum(n, residual) / n as f64
+    }
+}
+
+/// sum_j (k_i + k_j) G_ij over particle i's fluid pairs (their G from `slot` on).
+#[inline(always)]
+fn push_sum(k: &[f32], i: usize, list: &[u32], g: &BlockGrads, slot: usize, wide: bool) -> Vec3 {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is true only with AVX2 (`SimdPath::wide`); the list indexes `k`
+        // and its G lie at `slot..slot + list.len()`.
+        return unsafe { avx2::push_sum(k, i, list, g, slot) };
+    }
+    let _ = wide;
+    let ki = k[i];
+    let mut sum = Vec3::zeros();
+    for (s, &j) in (slot..).zip(list) {
+        let c = ki + k[j as usize];
+        sum += Vec3::new(g.fluid[0][s], g.fluid[1][s], g.fluid[2][s]) * c;
+    }
+    sum
+}
+
+/// sum_j G_ij . (v_i - v_j) over particle i's fluid pairs.
+#[inline(always)]
+fn rate_sum(v: &[Vec3], i: usize, list: &[u32], g: &BlockGrads, slot: usize, wide: bool) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: as in `push_sum`.
+        return unsafe { avx2::rate_sum(v, i, list, g, slot) };
+    }
+    let _ = wide;
+    let vi = v[i];
+    let mut d = 0.0;
+    for (s, &j) in (slot..).zip(list) {
+        let dv = vi - v[j as usize];
+        d += g.fluid[0][s] * dv.x + g.fluid[1][s] * dv.y + g.fluid[2][s] * dv.z;
+    }
+    d
+}
+
+/// The iteration passes 8 pairs at a time: G loaded from its arrays (masked at a list's
+/// end), the neighbours' values gathered.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{BlockGrads, Vec3};
+    use crate::kernel::avx2::hsum;
+    use std::arch::x86_64::*;
+
+    /// Lanes below `n` (at most 8) set.
+    #[inline(always)]
+    unsafe fn first_lanes(n: usize) -> __m256i {
+        const MASK: [i32; 16] = [-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0];
+        _mm256_loadu_si256(MASK.as_ptr().add(8 - n) as *const __m256i)
+    }
+
+    /// The next 8 (or, at the end, fewer: the rest filled with i, whose G are loaded as
+    /// zero) indices of `list` from `at`, with their lane mask.
+    #[inline(always)]
+    unsafe fn indices(list: &[u32], at: usize, i: usize) -> (__m256i, __m256i) {
+        let left = list.len() - at;
+        if left >= 8 {
+            (_mm256_loadu_si256(list.as_ptr().add(at) as *const __m256i), _mm256_set1_epi32(-1))
+        } else {
+            let mut tail = [i as u32; 8];
+            tail[..left].copy_from_slice(&list[at..]);
+            (_mm256_loadu_si256(tail.as_ptr() as *const __m256i), first_lanes(left))
+        }
+    }
+
+    /// G of pairs `at..at + 8` of the slice, masked.
+    #[inline(always)]
+    unsafe fn grads(g: &BlockGrads, slot: usize, mask: __m256i) -> (__m256, __m256, __m256) {
+        (
+            _mm256_maskload_ps(g.fluid[0].as_ptr().add(slot), mask),
+            _mm256_maskload_ps(g.fluid[1].as_ptr().add(slot), mask),
+            _mm256_maskload_ps(g.fluid[2].as_ptr().add(slot), mask),
+        )
+    }
+
+    /// [`super::push_sum`] in lanes.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `list` indexes `k`, and its G lie at `slot..slot + list.len()`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn push_sum(k: &[f32], i: usize, list: &[u32], g: &BlockGrads, slot: usize) -> Vec3 {
+        let ki = _mm256_set1_ps(k[i]);
+        let zero = _mm256_setzero_ps();
+        let (mut sx, mut sy, mut sz) = (zero, zero, zero);
+        let mut at = 0;
+        while at < list.len() {
+            let (idx, mask) = indices(list, at, i);
+            let (gx, gy, gz) = grads(g, slot + at, mask);
+            let c = _mm256_add_ps(ki, _mm256_i32gather_ps::<4>(k.as_ptr(), idx));
+            sx = _mm256_add_ps(sx, _mm256_mul_ps(gx, c));
+            sy = _mm256_add_ps(sy, _mm256_mul_ps(gy, c));
+            sz = _mm256_add_ps(sz, _mm256_mul_ps(gz, c));
+            at += 8;
+        }
+        Vec3::new(hsum(sx), hsum(sy), hsum(sz))
+    }
+
+    /// [`super::rate_sum`] in lanes.
+    ///
+    /// # Safety
+    /// As [`push_sum`], with `list` indexing `v`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn rate_sum(v: &[Vec3], i: usize, list: &[u32], g: &BlockGrads, slot: usize) -> f32 {
+        let vi = v[i];
+        let vs = v.as_ptr() as *const f32;
+        let set = _mm256_set1_ps;
+        let (vix, viy, viz) = (set(vi.x), set(vi.y), set(vi.z));
+        let mut d = _mm256_setzero_ps();
+        let mut at = 0;
+        while at < list.len() {
+            let (idx, mask) = indices(list, at, i);
+            let (gx, gy, gz) = grads(g, slot + at, mask);
+            let i3 = _mm256_add_epi32(_mm256_add_epi32(idx, idx), idx);
+            let dx = _mm256_sub_ps(vix, _mm256_i32gather_ps::<4>(vs, i3));
+            let dy = _mm256_sub_ps(viy, _mm256_i32gather_ps::<4>(vs.add(1), i3));
+            let dz = _mm256_sub_ps(viz, _mm256_i32gather_ps::<4>(vs.add(2), i3));
+            d = _mm256_add_ps(
+                d,
+                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, dx), _mm256_mul_ps(gy, dy)), _mm256_mul_ps(gz, dz)),
+            );
+            at += 8;
+        }
+        hsum(d)
+    }
+}
