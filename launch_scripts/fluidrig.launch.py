@@ -30,7 +30,7 @@ def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument("binary", default_value=os.path.join(ROOT, "target", "release", "fluidrig"),
                               description="the fluidrig executable"),
-        DeclareLaunchArgument("scene", default_value=os.path.join(ROOT, "config", "scenes", "dam_break_floating_body.yaml"),
+        DeclareLaunchArgument("scene", default_value=os.path.join(ROOT, "config", "scenes", "dam_break_floating_body_dfsph.yaml"),
                               description="scene file (YAML)"),
         DeclareLaunchArgument("params", default_value=os.path.join(ROOT, "config", "params", "fluidrig.yaml"),
                               description="node parameters (ros__parameters)"),

@@ -4,7 +4,7 @@
 mod common;
 use common::repo_path;
 use fluidrig_sim::probes::ProbeValues;
-use fluidrig_sim::scene::Scene;
+use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::Simulation;
 
 fn body_series(sim: &Simulation, name: &str) -> Vec<(f64, fluidrig_sim::coupling::BodyState)> {
@@ -23,7 +23,16 @@ fn run(scene: &Scene) -> Simulation {
 
 #[test]
 fn box_of_density_500_floats_half_submerged_and_its_heave_settles() {
-    let mut scene = Scene::load(&repo_path("config/scenes/floating_box.yaml")).expect("scene");
+    floating_box(Method::Wcsph);
+}
+
+#[test]
+fn box_of_density_500_floats_half_submerged_and_its_heave_settles_dfsph() {
+    floating_box(Method::dfsph());
+}
+
+fn floating_box(method: Method) {
+    let mut scene = Scene::load(&repo_path("config/scenes/floating_box.yaml")).expect("scene").with_method(method);
     scene.duration = 1.2;
     let sim = run(&scene);
     let s = body_series(&sim, "box");
@@ -35,7 +44,7 @@ fn box_of_density_500_floats_half_submerged_and_its_heave_settles() {
         // 0.03: the issue's bound (the free surface is resolved to about a particle, 6 mm,
         // against a 6 cm box: 0.1 in fraction would be one particle, and the level is
         // averaged over four gauges).
-        assert!((f - 0.5).abs() <= 0.03, "t = {t:.2}: submerged fraction {f:.3}");
+        assert!((f - 0.5).abs() <= 0.03, "{}: t = {t:.2}: submerged fraction {f:.3}", method.name());
     }
     // The heave settles: the vertical speed's envelope shrinks from the first
     // oscillation to the last stretch.
@@ -43,9 +52,10 @@ fn box_of_density_500_floats_half_submerged_and_its_heave_settles() {
         s.iter().filter(|(t, _)| *t >= from && *t < to).map(|(_, b)| b.linear_velocity_m_s[2].abs()).fold(0.0, f64::max)
     };
     let (early, last) = (peak(0.1, 0.4), peak(0.9, 1.2));
-    assert!(last < 0.25 * early, "heave peak speed {early:.3} m/s early, {last:.3} m/s late");
+    assert!(last < 0.25 * early, "{}: heave peak speed {early:.3} m/s early, {last:.3} m/s late", method.name());
     eprintln!(
-        "floating box: submerged {:.3}, heave {early:.3} -> {last:.3} m/s",
+        "floating box, {}: submerged {:.3}, heave {early:.3} -> {last:.3} m/s",
+        method.name(),
         late[late.len() - 1].1.submerged_fraction.unwrap_or(0.0)
     );
 }
@@ -84,6 +94,8 @@ probes:
   - { name: box, kind: body_state, body: box, rate_hz: 200 }
 "#;
 
+/// Momentum of fluid and body, with the impulse in flight from fluid to body (DFSPH's
+/// divergence-free solve acts on the fluid at a step's end and on the body in the next).
 fn momentum(sim: &Simulation) -> [f64; 3] {
     let m = sim.world.params.mass as f64;
     let mut p = [0.0; 3];
@@ -95,14 +107,25 @@ fn momentum(sim: &Simulation) -> [f64; 3] {
     let c = sim.coupling.as_ref().expect("coupled");
     let rb = c.rigid.body(0);
     let (mb, vb) = (rb.mass() as f64, rb.linvel());
-    [p[0] + mb * vb.x as f64, p[1] + mb * vb.y as f64, p[2] + mb * vb.z as f64]
+    let flight = sim.world.pending_body_impulse(0);
+    [p[0] + mb * vb.x as f64 + flight[0], p[1] + mb * vb.y as f64 + flight[1], p[2] + mb * vb.z as f64 + flight[2]]
 }
 
 #[test]
 fn a_blob_hitting_a_free_body_conserves_momentum_and_an_off_centre_hit_spins_it_the_right_way() {
+    blob_hits_body(Method::Wcsph);
+}
+
+#[test]
+fn a_blob_hitting_a_free_body_conserves_momentum_and_an_off_centre_hit_spins_it_the_right_way_dfsph() {
+    blob_hits_body(Method::dfsph());
+}
+
+fn blob_hits_body(method: Method) {
     // Far walls (the blob never reaches them in 0.12 s) and no gravity: only fluid and body.
     for (zoff, expect_spin) in [("0.0", false), ("0.012", true)] {
-        let scene = Scene::from_yaml(&BLOB.replace("ZOFF", zoff), "blob.yaml", "blob").expect("scene");
+        let scene =
+            Scene::from_yaml(&BLOB.replace("ZOFF", zoff), "blob.yaml", "blob").expect("scene").with_method(method);
         let mut sim = Simulation::new(&scene).expect("builds");
         let p0 = momentum(&sim);
         let norm0 = (p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2]).sqrt();
@@ -120,14 +143,19 @@ fn a_blob_hitting_a_free_body_conserves_momentum_and_an_off_centre_hit_spins_it_
         assert!(vb.x > 0.05, "the blob pushed the body along +x ({} m/s)", vb.x);
         // 1e-4: the issue's bound; pair forces are exactly antisymmetric in f32 and
         // the body gets exactly the negated boundary terms, so only rounding remains.
-        assert!(worst <= 1e-4, "z offset {zoff}: momentum drift {worst:.2e} of the total");
+        assert!(worst <= 1e-4, "{}, z offset {zoff}: momentum drift {worst:.2e} of the total", method.name());
         let w = c.rigid.body(0).angvel();
         if expect_spin {
             // The body sits 12 mm above the blob's axis, so the blob hits below its
             // centre while pushing +x: torque (0, 0, -z) x (F, 0, 0) = (0, -zF, 0), about -y.
             assert!(w.y < -0.1, "a hit below the centre spins about -y, got {w:?}");
         }
-        eprintln!("blob, z offset {zoff}: momentum drift {worst:.2e}, body v {:.3} m/s, spin y {:.3} rad/s", vb.x, w.y);
+        eprintln!(
+            "blob, {}, z offset {zoff}: momentum drift {worst:.2e}, body v {:.3} m/s, spin y {:.3} rad/s",
+            method.name(),
+            vb.x,
+            w.y
+        );
     }
 }
 

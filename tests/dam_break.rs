@@ -4,10 +4,11 @@
 //! curves themselves differ by about 4 % between the two column sizes of Martin & Moyce).
 
 mod common;
-use common::{interpolate, probe, read_csv, run_scene, scalars};
+use common::{interpolate, probe, read_csv, run_scene_with, scalars};
+use fluidrig_sim::scene::Method;
 
-fn front_rms(scene: &str, data: &str, a: f64) -> f64 {
-    let sim = run_scene(scene);
+fn front_rms(scene: &str, data: &str, a: f64, method: Method) -> f64 {
+    let sim = run_scene_with(scene, method);
     let series = sim.probes.series();
     let front = probe(&series, "front");
     let x0 = sim.scene.container.min[0];
@@ -31,24 +32,44 @@ fn front_rms(scene: &str, data: &str, a: f64) -> f64 {
     rms
 }
 
-#[test]
-fn martin_moyce_surge_front_within_10_percent() {
+fn martin_moyce(method: Method) {
     let rms = front_rms(
         "config/scenes/dam_break_martin_moyce.yaml",
         "tests/data/martin_moyce_1952_n2_2_a2.25in.csv",
         0.05715,
+        method,
     );
-    eprintln!("Martin & Moyce a = 2.25 in: RMS relative error {rms:.4}");
-    assert!(rms <= 0.10, "RMS relative error {rms}");
+    eprintln!("Martin & Moyce a = 2.25 in, {}: RMS relative error {rms:.4}", method.name());
+    assert!(rms <= 0.10, "{}: RMS relative error {rms}", method.name());
 }
 
-#[test]
-fn koshizuka_oka_surge_front_within_10_percent() {
+fn koshizuka_oka(method: Method) {
     let rms = front_rms(
         "config/scenes/dam_break_koshizuka_oka.yaml",
         "tests/data/koshizuka_oka_1996_experiment_front.csv",
         0.146,
+        method,
     );
-    eprintln!("Koshizuka & Oka: RMS relative error {rms:.4}");
-    assert!(rms <= 0.10, "RMS relative error {rms}");
+    eprintln!("Koshizuka & Oka, {}: RMS relative error {rms:.4}", method.name());
+    assert!(rms <= 0.10, "{}: RMS relative error {rms}", method.name());
+}
+
+#[test]
+fn martin_moyce_surge_front_within_10_percent() {
+    martin_moyce(Method::Wcsph);
+}
+
+#[test]
+fn martin_moyce_surge_front_within_10_percent_dfsph() {
+    martin_moyce(Method::dfsph());
+}
+
+#[test]
+fn koshizuka_oka_surge_front_within_10_percent() {
+    koshizuka_oka(Method::Wcsph);
+}
+
+#[test]
+fn koshizuka_oka_surge_front_within_10_percent_dfsph() {
+    koshizuka_oka(Method::dfsph());
 }

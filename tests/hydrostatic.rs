@@ -2,12 +2,22 @@
 //! Known answer: p = rho0 g d at depth d; density rho0; nothing moves.
 
 mod common;
-use common::{probe, run_scene, scalars};
+use common::{probe, run_scene_with, scalars};
 use fluidrig_sim::probes::ProbeValues;
+use fluidrig_sim::scene::Method;
 
 #[test]
 fn hydrostatic_tank_settles_to_the_hydrostatic_pressure() {
-    let sim = run_scene("config/scenes/hydrostatic.yaml");
+    hydrostatic(Method::Wcsph);
+}
+
+#[test]
+fn hydrostatic_tank_settles_to_the_hydrostatic_pressure_dfsph() {
+    hydrostatic(Method::dfsph());
+}
+
+fn hydrostatic(method: Method) {
+    let sim = run_scene_with("config/scenes/hydrostatic.yaml", method);
     let series = sim.probes.series();
     let scene = &sim.scene;
     let g = 9.81;
@@ -27,16 +37,22 @@ fn hydrostatic_tank_settles_to_the_hydrostatic_pressure() {
     let floor = probe(&series, "floor_pressure");
     let idx = window(floor);
     assert!(idx.len() >= 5, "enough samples in the window");
+    let mut worst = 0.0f64;
     for &i in &idx {
         let p = scalars(floor)[i];
         // 3 %: the bound. Sample by sample, not averaged: WCSPH pressure carries
-        // acoustic noise (period 4 H / c_s = 0.03 s here) that settling must have damped.
+        // acoustic noise (period 4 H / c_s = 0.03 s here) that settling must have damped,
+        // DFSPH's the residual of its solves (mean density error 0.05 %).
         assert!(
             (p - expect_floor).abs() <= 0.03 * expect_floor,
-            "floor pressure {p:.1} Pa at t = {:.3} s, expected {expect_floor:.1} Pa within 3 %",
+            "{}: floor pressure {p:.1} Pa at t = {:.3} s, expected {expect_floor:.1} Pa within 3 %",
+            method.name(),
             floor.t[i]
         );
+        worst = worst.max((p - expect_floor).abs() / expect_floor);
     }
+
+    eprintln!("{}: floor pressure within {:.2} % of rho0 g H over the last 0.1 s", method.name(), 100.0 * worst);
 
     // The hydrostatic gradient between the floor and mid-depth (0.05 m up) is rho0 g.
     // Bound 10 %: each reading carries the ~2 % acoustic noise of ~1000 Pa seen above,

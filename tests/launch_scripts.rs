@@ -34,7 +34,7 @@ fn launch_file_names_files_that_exist() {
         assert!(text.contains(f), "the launch file uses {f}");
         assert!(repo_path(&format!("launch_scripts/{f}")).is_file(), "launch_scripts/{f} exists");
     }
-    for f in ["config/params/fluidrig.yaml", "config/scenes/dam_break_floating_body.yaml"] {
+    for f in ["config/params/fluidrig.yaml", "config/scenes/dam_break_floating_body_dfsph.yaml"] {
         let parts: Vec<&str> = f.split('/').collect();
         let quoted = parts.iter().map(|p| format!("\"{p}\"")).collect::<Vec<_>>().join(", ");
         assert!(text.contains(&quoted), "the launch file names {f}");

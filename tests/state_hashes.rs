@@ -1,4 +1,5 @@
-//! Same results: every shipped scene (and Martin & Moyce under individual steps) is run
+//! Same results: every shipped scene (and Martin & Moyce under individual steps and
+//! under DFSPH) is run
 //! for 0.01 simulated seconds, its settle included, and the state hash (every fluid
 //! particle's id, position and velocity, bit for bit) must equal the one recorded in
 //! `tests/data/state_hashes.txt`. A change meant to leave the physics alone (a move of
@@ -8,7 +9,7 @@
 mod common;
 
 use common::repo_path;
-use fluidrig_sim::scene::Scene;
+use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::Simulation;
 use fluidrig_sph::neighbours::SimdPath;
 use std::collections::BTreeMap;
@@ -29,9 +30,13 @@ fn recorded() -> BTreeMap<String, String> {
         .collect()
 }
 
-/// The scene named `name`: a shipped file, or `dam_break_martin_moyce_individual`
-/// (that scene with `mode: individual` and its own lambdas and step bounds).
+/// The scene named `name`: a shipped file, `dam_break_martin_moyce_individual` (that
+/// scene with `mode: individual` and its own lambdas and step bounds), or
+/// `dam_break_martin_moyce_dfsph` (solved by DFSPH, [`Scene::with_method`]).
 fn scene(name: &str) -> Scene {
+    if let Some(base) = name.strip_suffix("_dfsph").filter(|b| b.ends_with("martin_moyce")) {
+        return scene(base).with_method(Method::dfsph());
+    }
     match name.strip_suffix("_individual") {
         Some(base) => {
             let text = std::fs::read_to_string(repo_path(&format!("config/scenes/{base}.yaml"))).expect("scene");
@@ -73,6 +78,7 @@ fn every_shipped_scene_is_listed() {
         .filter_map(|e| e.ok()?.file_name().to_str()?.strip_suffix(".yaml").map(str::to_string))
         .collect();
     shipped.push("dam_break_martin_moyce_individual".into());
+    shipped.push("dam_break_martin_moyce_dfsph".into());
     shipped.sort();
     assert_eq!(shipped, want.keys().cloned().collect::<Vec<_>>(), "tests/data/state_hashes.txt lists every scene");
 }

@@ -3,7 +3,7 @@
 # `/**` matches the node under any name or namespace.
 /**:
   ros__parameters:
-    scene: config/scenes/dam_break_floating_body.yaml  # read at start; set it to load another scene
+    scene: config/scenes/dam_break_floating_body_dfsph.yaml  # read at start; set it to load another scene
     publish_rate: 30.0          # frames per simulated second
     point_fields: [speed]       # extra float32 fields after x, y, z: speed, pressure, density
     reliability: reliable       # or best_effort (start only)

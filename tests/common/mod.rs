@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use fluidrig_sim::probes::{ProbeSeries, ProbeValues};
-use fluidrig_sim::scene::Scene;
+use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::Simulation;
 use std::path::PathBuf;
 
@@ -37,7 +37,13 @@ pub fn repo_path(rel: &str) -> PathBuf {
 
 /// Loads a shipped scene and runs it to its duration.
 pub fn run_scene(rel: &str) -> Simulation {
-    let scene = Scene::load(&repo_path(rel)).expect("shipped scene is valid");
+    run_scene_with(rel, Method::Wcsph)
+}
+
+/// Loads a shipped scene and runs it to its duration with the pressure solver `method`
+/// ([`Scene::with_method`]).
+pub fn run_scene_with(rel: &str, method: Method) -> Simulation {
+    let scene = Scene::load(&repo_path(rel)).expect("shipped scene is valid").with_method(method);
     let mut sim = Simulation::new(&scene).expect("settles");
     sim.run_until(scene.duration, |_| {}).expect("runs without blow-up");
     sim

@@ -5,11 +5,16 @@
 //! block of 5e10 particles, a URDF box of 1e7 m) made the allocator abort the process,
 //! the running node included.
 
-use crate::scene::{BodySource, Primitive, Scene};
+use crate::scene::{BodySource, Method, Primitive, Scene};
 
 /// Peak bytes per fluid particle of a run (struct of arrays, sort buffers, neighbour
 /// lists): 334-370 measured at 1M particles (`fluidrig bench speed`), rounded up.
 pub const FLUID_BYTES: f64 = 400.0;
+
+/// What DFSPH adds per fluid particle: V grad W of each pair, 12 bytes for each of
+/// about 33.5 fluid neighbours at h = 4 r (4/3 pi (2 spacings)^3 / spacing^3; 402 bytes),
+/// boundary pairs near walls, and ten per-particle values (41 bytes); rounded up.
+pub const DFSPH_BYTES: f64 = 500.0;
 
 /// Peak bytes per boundary sample while a surface is sampled (seeding grid, relaxation,
 /// the cache's copy), with headroom: `fluidrig sample` on a sphere of radius 0.5 m took
@@ -63,6 +68,9 @@ pub struct Estimate {
     pub wall_particles: f64,
     /// The primitive bodies' boundary particles, at most.
     pub body_particles: f64,
+    /// Peak bytes per particle of the run ([`FLUID_BYTES`], plus [`DFSPH_BYTES`] under
+    /// DFSPH).
+    pub per_particle: f64,
 }
 
 impl Estimate {
@@ -87,13 +95,22 @@ impl Estimate {
                 BodySource::Urdf { .. } | BodySource::UrdfText { .. } => 0.0,
             })
             .sum();
-        Estimate { fluid_particles: fluid, wall_particles: max_samples(container_area, r), body_particles: bodies }
+        let per_particle = match scene.solver.method {
+            Method::Wcsph => FLUID_BYTES,
+            Method::Dfsph(_) => FLUID_BYTES + DFSPH_BYTES,
+        };
+        Estimate {
+            fluid_particles: fluid,
+            wall_particles: max_samples(container_area, r),
+            body_particles: bodies,
+            per_particle,
+        }
     }
 
     /// Estimated peak bytes: the run, or the sampling of the largest part, whichever
     /// is more.
     pub fn bytes(&self) -> f64 {
-        let run = (self.fluid_particles + self.wall_particles + self.body_particles) * FLUID_BYTES;
+        let run = (self.fluid_particles + self.wall_particles + self.body_particles) * self.per_particle;
         run.max(self.wall_particles.max(self.body_particles) * SAMPLE_BYTES)
     }
 }
@@ -138,9 +155,9 @@ impl Budget {
     /// Refuses a scene whose fluid and walls would not fit.
     pub fn check_scene(&self, scene: &Scene) -> Result<Estimate, OverBudget> {
         let e = Estimate::of(scene);
-        self.check("the fluid blocks", e.fluid_particles, FLUID_BYTES)?;
+        self.check("the fluid blocks", e.fluid_particles, e.per_particle)?;
         self.check("the tank walls", e.wall_particles, SAMPLE_BYTES)?;
-        self.check("the scene", e.fluid_particles + e.wall_particles + e.body_particles, FLUID_BYTES)?;
+        self.check("the scene", e.fluid_particles + e.wall_particles + e.body_particles, e.per_particle)?;
         Ok(e)
     }
 }

@@ -293,6 +293,12 @@ impl FluidWorld {
         Some(out)
     }
 
+    /// The impulse of the last divergence-free solve on body `body` that the body has
+    /// not yet received (it does in the next step; zero under WCSPH).
+    pub fn pending_body_impulse(&self, body: usize) -> [f64; 3] {
+        self.pending_impulse.get(body).map_or([0.0; 3], |f| [f[0].x, f[0].y, f[0].z])
+    }
+
     /// v += dt a: the predicted velocities of DFSPH (the non-pressure accelerations).
     pub fn predict_velocities(&mut self, dt: Real) {
         let f = &mut self.fluid;

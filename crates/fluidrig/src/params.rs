@@ -21,7 +21,7 @@ pub enum ParamValue {
 }
 
 /// The scene `run` starts when none is given (relative to the repository).
-pub const DEFAULT_SCENE: &str = "config/scenes/dam_break_floating_body.yaml";
+pub const DEFAULT_SCENE: &str = "config/scenes/dam_break_floating_body_dfsph.yaml";
 
 /// What is wrong with a parameter's value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

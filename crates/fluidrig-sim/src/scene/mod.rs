@@ -9,7 +9,7 @@ mod validate;
 
 pub use fluidrig_sph::sampling::level_set::Primitive;
 pub use fluidrig_sph::sampling::Relaxation;
-use fluidrig_sph::time::Stepper;
+use fluidrig_sph::time::{Cfl, Stepper};
 use fluidrig_sph::DfsphParams;
 pub use raw::Axis;
 use raw::RawScene;
@@ -62,6 +62,11 @@ pub enum Method {
 }
 
 impl Method {
+    /// DFSPH with its default settings.
+    pub fn dfsph() -> Method {
+        Method::Dfsph(DfsphParams::DEFAULT)
+    }
+
     /// Name in scene files and reports.
     pub fn name(&self) -> &'static str {
         match self {
@@ -249,6 +254,28 @@ impl Scene {
             }
         })?;
         validate::validate(raw, file, default_name)
+    }
+
+    /// The same scene solved by `method` (DFSPH at its defaults: `Method::dfsph()`): an
+    /// adaptive step keeps its bounds dt_min and dt_max and takes the method's CFL
+    /// numbers ([`Cfl::DFSPH`] or [`Cfl::GLOBAL`]; individual steps are WCSPH's alone,
+    /// so DFSPH takes global ones); a constant step stays. What tests and benchmarks run
+    /// both solvers on one scene file with.
+    pub fn with_method(&self, method: Method) -> Scene {
+        let mut s = self.clone();
+        let bounds = |c: Cfl, base: Cfl| Cfl { dt_min: c.dt_min, dt_max: c.dt_max, ..base };
+        s.time_stepping = match (method, self.time_stepping) {
+            (_, Stepper::Constant { dt }) => Stepper::Constant { dt },
+            (Method::Dfsph(_), Stepper::GlobalCfl(c) | Stepper::Individual(c)) => {
+                Stepper::GlobalCfl(bounds(c, Cfl::DFSPH))
+            }
+            (Method::Wcsph, stepper) if self.solver.method == Method::Wcsph => stepper,
+            (Method::Wcsph, Stepper::GlobalCfl(c) | Stepper::Individual(c)) => {
+                Stepper::GlobalCfl(bounds(c, Cfl::GLOBAL))
+            }
+        };
+        s.solver.method = method;
+        s
     }
 
     /// Number of fluid particles the blocks create.

@@ -73,6 +73,9 @@ pub fn frame_due(t: f64, next: f64, rate: f64) -> bool {
 }
 
 /// The physics thread's state.
+/// How often `fluidrig run` logs its real-time factor while playing.
+pub const RTF_LOG_PERIOD: Duration = Duration::from_secs(5);
+
 pub struct Physics {
     pub(crate) sim: Simulation,
     /// The scene as loaded (resets rebuild from it).
@@ -87,6 +90,9 @@ pub struct Physics {
     bodies_changed: bool,
     /// Wall clock and simulated time when pacing last restarted.
     pace_origin: (Instant, f64),
+    /// Wall clock and simulated time at the start of the real-time factor's window
+    /// (restarted with the pacing; see [`Physics::log_real_time_factor`]).
+    rtf_window: (Instant, f64),
     frames: async_channel::Sender<Frame>,
     /// Set by the ROS side when the cloud has subscribers.
     pub(crate) want_cloud: Arc<AtomicBool>,
@@ -121,6 +127,7 @@ impl Physics {
             next_frame: t,
             bodies_changed: true,
             pace_origin: (Instant::now(), t),
+            rtf_window: (Instant::now(), t),
             frames,
             want_cloud,
             dropped: Arc::new(AtomicU64::new(0)),
@@ -140,6 +147,30 @@ impl Physics {
 
     pub fn restart_pacing(&mut self) {
         self.pace_origin = (Instant::now(), self.sim.t);
+        self.rtf_window = self.pace_origin;
+    }
+
+    /// Every [`RTF_LOG_PERIOD`] of wall time spent playing, logs the real-time factor
+    /// reached over it: simulated over wall seconds (at most the pacing target
+    /// `real_time_factor` when that is set; 0 runs unpaced).
+    fn log_real_time_factor(&mut self) {
+        let (wall0, t0) = self.rtf_window;
+        let wall = wall0.elapsed();
+        if wall < RTF_LOG_PERIOD {
+            return;
+        }
+        let rtf = (self.sim.t - t0) / wall.as_secs_f64();
+        let target = match self.config.real_time_factor {
+            r if r > 0.0 => format!("paced to {r}"),
+            _ => "unpaced".to_string(),
+        };
+        eprintln!(
+            "fluidrig: real-time factor {rtf:.2} ({target}): {:.2} s simulated in {:.1} s, t = {:.2} s",
+            self.sim.t - t0,
+            wall.as_secs_f64(),
+            self.sim.t
+        );
+        self.rtf_window = (Instant::now(), self.sim.t);
     }
 
     /// The next frame is due now (after a reset of time or a new publish rate).
@@ -273,6 +304,7 @@ impl Physics {
                 self.publish();
                 continue;
             }
+            self.log_real_time_factor();
             if frame_due(self.sim.t, self.next_frame, self.config.publish_rate) {
                 self.publish();
             }

@@ -1,5 +1,5 @@
-//! `fluidrig bench stepping`: constant, global-CFL and individual steps on the same
-//! scenes, each against a reference run with a small constant step, as error against
+//! `fluidrig bench stepping`: constant, global-CFL and individual steps of WCSPH, and
+//! DFSPH's global CFL steps, on the same scenes, each against a reference run with a small constant step, as error against
 //! run time (METHOD.md section 5; the paper's Table 2).
 //!
 //! Errors are measured on what the scenes' probes record: the surge front, the water
@@ -12,7 +12,7 @@
 use crate::plot::{line_chart, Series};
 use anyhow::Context;
 use fluidrig_sim::probes::{ProbeSeries, ProbeValues};
-use fluidrig_sim::scene::{BodySource, Scene};
+use fluidrig_sim::scene::{BodySource, Method, Scene};
 use fluidrig_sim::sim::Simulation;
 use fluidrig_sph::time::{Cfl, Stepper};
 use fluidrig_sph::util::interpolate;
@@ -197,6 +197,15 @@ fn run_modes(scene: &Scene, name: &str) -> anyhow::Result<(Vec<Outcome>, Outcome
         );
         outcomes.push(o);
     }
+    // DFSPH at its CFL number and half of it, with its 5 ms step bound.
+    let dfsph = scene.with_method(Method::dfsph());
+    for k in [1.0, 0.5] {
+        let cfl = Cfl { lambda_v: k * Cfl::DFSPH.lambda_v, dt_min: Cfl::DFSPH.dt_min, ..Cfl::DFSPH };
+        let mut o = run(&dfsph, format!("dfsph x{k}"), Stepper::GlobalCfl(cfl), k, false);
+        o.run.mode = "dfsph";
+        println!("  {:<34} {:>7.1} s, {:>6} steps", o.run.label, o.run.wall_s, o.run.steps);
+        outcomes.push(o);
+    }
     let dt_stable = outcomes[0].run.min_dt_s;
     for (label, dt) in [("constant", dt_stable), ("constant /2", 0.5 * dt_stable)] {
         let o = run(scene, format!("{label} ({dt:.2e} s)"), Stepper::Constant { dt }, 1.0, true);
@@ -271,7 +280,7 @@ fn write_table(md: &mut String, runs: &[SteppingRun]) {
 fn chart(name: &str, threads: usize, runs: &[SteppingRun]) -> String {
     let find = |label: &str| runs.iter().find(|r| r.label.starts_with(label) && r.error.is_none());
     let mut scene_series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for family in ["constant", "global_cfl", "individual"] {
+    for family in ["constant", "global_cfl", "individual", "dfsph"] {
         for acoustic in [true, false] {
             let pts: Vec<(f64, f64)> = runs
                 .iter()
@@ -284,7 +293,7 @@ fn chart(name: &str, threads: usize, runs: &[SteppingRun]) -> String {
                 .filter_map(|r| r.combined_error.map(|e| (r.wall_s, 100.0 * e)))
                 .collect();
             if !pts.is_empty() {
-                let tag = if acoustic || family == "constant" { "" } else { " (no acoustic)" };
+                let tag = if acoustic || family == "constant" || family == "dfsph" { "" } else { " (no acoustic)" };
                 scene_series.push((format!("{family}{tag}"), pts));
             }
         }
