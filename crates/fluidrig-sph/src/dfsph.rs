@@ -65,6 +65,12 @@ pub struct DfsphParams {
     pub projected: bool,
     /// Relaxation of the projected iterations.
     pub omega: f32,
+    /// Chebyshev acceleration of the projected iterations (Wang 2015's semi-iterative
+    /// scheme, as position-based dynamics uses it): the estimated spectral radius of the
+    /// Jacobi iteration, 0 for none. Off by default: at 0.9 it halves the iterations of
+    /// a dam break but the collapsing column's front runs ahead (Martin & Moyce's front
+    /// error 22 % against 7.7 %; README, "Solvers").
+    pub chebyshev: f32,
     /// A boundary sample's pressure as a multiple of the fluid particle's: 2 mirrors
     /// it (Akinci 2012, as the WCSPH pass does: the pressure runs on to the wall), 1 is
     /// SPlisHSPlasH's DFSPH.
@@ -81,6 +87,7 @@ impl DfsphParams {
         warm_start: 0.5,
         projected: true,
         omega: 0.5,
+        chebyshev: 0.0,
         boundary_pressure: 2.0,
     };
 }
@@ -127,6 +134,8 @@ pub struct Dfsph {
     k: Vec<f32>,
     /// The solve's pressure so far.
     sum_k: Vec<f32>,
+    /// The pressure one iteration before (Chebyshev acceleration).
+    prev: Vec<f32>,
 }
 
 /// What the solves read besides the fluid.
@@ -277,21 +286,38 @@ impl Dfsph {
             error = passes.source(&f.v, &self.bnd_flux, &mut self.src, &source, &self.sum_k, projected);
         }
         let mut iterations = 0;
+        let rho = if projected { self.params.chebyshev } else { 0.0 };
+        let mut w_cheb = 1.0f32;
+        self.prev.clone_from(&self.sum_k);
         while (error > tol || iterations < min) && iterations < self.params.max_iterations {
             let factor = &self.factor;
-            self.k.par_iter_mut().zip(self.sum_k.par_iter_mut()).zip(self.src.par_iter()).enumerate().for_each(
-                |(i, ((k, sum), &s))| {
+            if rho > 0.0 {
+                w_cheb = match iterations {
+                    0 => 1.0,
+                    1 => 2.0 / (2.0 - rho * rho),
+                    _ => 4.0 / (4.0 - rho * rho * w_cheb),
+                };
+            }
+            let w_c = w_cheb;
+            self.k
+                .par_iter_mut()
+                .zip(self.sum_k.par_iter_mut())
+                .zip(self.src.par_iter())
+                .zip(self.prev.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (((k, sum), &s), prev))| {
                     if projected {
                         // Projected Jacobi: the pressure may fall again, never below zero.
-                        let new = (*sum + omega * s * factor[i] * scale).max(0.0);
+                        let jacobi = (*sum + omega * s * factor[i] * scale).max(0.0);
+                        let new = if rho > 0.0 { (w_c * (jacobi - *prev) + *prev).max(0.0) } else { jacobi };
+                        *prev = *sum;
                         *k = new - *sum;
                         *sum = new;
                     } else {
                         *k = s.max(0.0) * factor[i] * scale;
                         *sum += *k;
                     }
-                },
-            );
+                });
             passes.push(&mut f.v, &self.k, dt);
             error = passes.source(&f.v, &self.bnd_flux, &mut self.src, &source, &self.sum_k, projected);
             iterations += 1;

@@ -217,6 +217,7 @@ pub struct RawDfsph {
     pub(crate) warm_start: Option<f64>,
     pub(crate) projected: Option<bool>,
     pub(crate) omega: Option<f64>,
+    pub(crate) chebyshev: Option<f64>,
     pub(crate) boundary_pressure: Option<f64>,
 }
 

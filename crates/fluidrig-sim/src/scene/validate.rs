@@ -188,8 +188,23 @@ impl Checker<'_> {
             max_iterations,
             warm_start,
             projected: d.projected.unwrap_or(def.projected),
-            omega: d.omega.unwrap_or(def.omega as f64) as f32,
-            boundary_pressure: d.boundary_pressure.unwrap_or(def.boundary_pressure as f64) as f32,
+            omega: match d.omega {
+                None => def.omega,
+                Some(x) => self.in_range("solver.dfsph.omega", x, 0.05, 1.0, "a relaxation factor")? as f32,
+            },
+            chebyshev: match d.chebyshev {
+                None => def.chebyshev,
+                Some(x) => {
+                    self.in_range("solver.dfsph.chebyshev", x, 0.0, 0.99, "a spectral radius below 1, or 0 for none")?
+                        as f32
+                }
+            },
+            boundary_pressure: match d.boundary_pressure {
+                None => def.boundary_pressure,
+                Some(x) => {
+                    self.in_range("solver.dfsph.boundary_pressure", x, 0.0, 2.0, "2 mirrors the pressure")? as f32
+                }
+            },
         }))
     }
 
