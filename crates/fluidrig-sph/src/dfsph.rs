@@ -196,6 +196,8 @@ impl Dfsph {
                         }
                         sum_b += gk;
                     }
+                    // The diagonal of the solve for particle i alone (see the module's
+                    // doc), with the boundary's mirrored share of its pressure.
                     let total = (sum_f + sum_b).dot(&(sum_f + sum_b * mirror)) + sq;
                     factor[l] = if total > 0.0 && total.is_finite() { 1.0 / total } else { 0.0 };
                     bnd_sum[l] = sum_b;

@@ -219,6 +219,9 @@ enum BenchCommand {
         /// 10,000 steps of the tank at rest instead of 100,000.
         #[arg(long)]
         quick: bool,
+        /// The pressure solver every case runs with.
+        #[arg(long, value_enum, default_value = "wcsph")]
+        method: SolverMethod,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -256,6 +259,23 @@ enum BenchCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
+}
+
+/// A pressure solver, as benchmarks' `--method` names it.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum SolverMethod {
+    Wcsph,
+    Dfsph,
+}
+
+impl SolverMethod {
+    /// The method, DFSPH at its defaults.
+    pub fn method(self) -> fluidrig_sim::scene::Method {
+        match self {
+            SolverMethod::Wcsph => fluidrig_sim::scene::Method::Wcsph,
+            SolverMethod::Dfsph => fluidrig_sim::scene::Method::dfsph(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -406,9 +426,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::stepping::stepping(&out, duration_factor))
         }
-        Command::Bench { which: BenchCommand::Stability { out, quick, threads } } => {
+        Command::Bench { which: BenchCommand::Stability { out, quick, method, threads } } => {
             let pool = thread_pool(threads)?;
-            pool.install(|| bench::stability::stability(&out, quick))
+            pool.install(|| bench::stability::stability(&out, quick, method.method()))
         }
         Command::Bench { which: BenchCommand::Record { particles, steps, turns, threads, out } } => {
             let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));

@@ -6,7 +6,7 @@
 //! escaped; the others must stop with an error that names the step and the cause.
 
 use anyhow::Context;
-use fluidrig_sim::scene::Scene;
+use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::Simulation;
 use fluidrig_sph::time::Stepper;
 use fluidrig_sph::{deterministic_sum, Vec3};
@@ -33,8 +33,10 @@ struct Case {
     name: &'static str,
     what: &'static str,
     scene: String,
-    /// Replaces the scene's step rule.
+    /// Replaces the scene's step rule (under WCSPH).
     stepper: Option<Stepper>,
+    /// Replaces it under DFSPH.
+    dfsph_stepper: Option<Stepper>,
     /// Run this many steps instead of the scene's duration.
     steps: Option<u64>,
     /// Horizontal shaking of the tank: amplitude (m) and frequency (Hz), applied in the
@@ -84,6 +86,7 @@ fn cases(quick: bool) -> Vec<Case> {
             what: "a 6 cm cube of density 5000 enters 15 cm of water at 10 m/s (c_s = 100 m/s: ten times the impact)",
             scene: tank("heavy_body", 0.3, 0.15, 0.0075, 100.0, 0.3, &body(5000.0, 0.19, -10.0)),
             stepper: None,
+            dfsph_stepper: None,
             steps: None,
             shake: None,
             stable: true,
@@ -93,6 +96,7 @@ fn cases(quick: bool) -> Vec<Case> {
             what: "a 6 cm cube of density 100 released on the floor under 15 cm of water: buoyancy 9 g",
             scene: tank("light_body", 0.3, 0.15, 0.0075, 30.0, 0.6, &body(100.0, 0.035, 0.0)),
             stepper: None,
+            dfsph_stepper: None,
             steps: None,
             shake: None,
             stable: true,
@@ -102,6 +106,7 @@ fn cases(quick: bool) -> Vec<Case> {
             what: "the tank shaken sideways, 2 cm at 4 Hz (peak 1.3 g), for 1 s",
             scene: tank("shaken_tank", 0.3, 0.15, 0.0075, 30.0, 1.0, ""),
             stepper: None,
+            dfsph_stepper: None,
             steps: None,
             shake: Some((0.02, 4.0)),
             stable: true,
@@ -111,17 +116,21 @@ fn cases(quick: bool) -> Vec<Case> {
             what: "a 10 cm tank of water at rest, run for many steps (100,000 by default)",
             scene: tank("tank_at_rest", 0.1, 0.1, 0.005, 15.0, 1e3, ""),
             stepper: None,
+            dfsph_stepper: None,
             steps: Some(rest_steps),
             shake: None,
             stable: true,
         },
         Case {
             name: "dt_too_large",
-            what: "the shaken tank with a constant step 10 times its acoustic limit",
+            what: "the shaken tank with a constant step 10 times its acoustic limit (DFSPH: 50 ms)",
             scene: tank("dt_too_large", 0.3, 0.15, 0.0075, 30.0, 0.5, ""),
             // 0.2 h / c_s = 0.2 * 0.03 / 30 = 2e-4 s. (4 times it, c_s dt = 0.8 h, still
             // ran stably here: the acoustic limit keeps a wide margin.)
             stepper: Some(Stepper::Constant { dt: 2e-3 }),
+            // DFSPH's own limit is the flow's: 0.2 h / v_max, about 6 ms at 1 m/s; 50 ms
+            // lets gravity and the shaking carry particles past half of h in one step.
+            dfsph_stepper: Some(Stepper::Constant { dt: 5e-2 }),
             steps: None,
             shake: Some((0.02, 4.0)),
             stable: false,
@@ -150,10 +159,15 @@ fn energy(sim: &Simulation, g: &nalgebra::Vector3<f64>) -> f64 {
     fluid + bodies
 }
 
-fn run_case(case: &Case) -> anyhow::Result<StabilityResult> {
+fn run_case(case: &Case, method: Method) -> anyhow::Result<StabilityResult> {
     let mut scene = Scene::from_yaml(&case.scene, &format!("{}.yaml", case.name), case.name)
-        .with_context(|| format!("stress case {}", case.name))?;
-    if let Some(s) = case.stepper {
+        .with_context(|| format!("stress case {}", case.name))?
+        .with_method(method);
+    let stepper = match method {
+        Method::Wcsph => case.stepper,
+        Method::Dfsph(_) => case.dfsph_stepper,
+    };
+    if let Some(s) = stepper {
         scene.time_stepping = s;
     }
     let t0 = Instant::now();
@@ -219,20 +233,22 @@ fn run_case(case: &Case) -> anyhow::Result<StabilityResult> {
     })
 }
 
-/// Runs the suite, prints a table and writes `stability.json` and `stability.md`.
+/// Runs the suite with `method`, prints a table and writes `stability.json` and
+/// `stability.md` (`stability_dfsph.*` under DFSPH).
 /// Fails when a case does not behave as it should.
-pub fn stability(out_dir: &Path, quick: bool) -> anyhow::Result<()> {
+pub fn stability(out_dir: &Path, quick: bool, method: Method) -> anyhow::Result<()> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# fluidrig bench stability\n\n{} threads.\n\n| case | meant stable | outcome | steps | sim s | wall s | max compression % | energy start J | energy max J | energy end J | drift % | NaN | escaped | dt halved |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "# fluidrig bench stability\n\n{}, {} threads.\n\n| case | meant stable | outcome | steps | sim s | wall s | max compression % | energy start J | energy max J | energy end J | drift % | NaN | escaped | dt halved |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        method.name(),
         rayon::current_num_threads()
     );
     let mut results = Vec::new();
     for case in cases(quick) {
         println!("{}: {}", case.name, case.what);
-        let r = run_case(&case)?;
+        let r = run_case(&case, method)?;
         let outcome = match &r.error {
             None => "completed".to_string(),
             Some(e) => format!("stopped: {e}"),
@@ -273,9 +289,15 @@ pub fn stability(out_dir: &Path, quick: bool) -> anyhow::Result<()> {
         );
         results.push(r);
     }
-    std::fs::write(out_dir.join("stability.json"), serde_json::to_string_pretty(&results)?)?;
-    std::fs::write(out_dir.join("stability.md"), &md)?;
-    println!("table: {}, data: {}", out_dir.join("stability.md").display(), out_dir.join("stability.json").display());
+    // WCSPH's files keep their names; DFSPH's say so.
+    let stem = match method {
+        Method::Wcsph => "stability".to_string(),
+        Method::Dfsph(_) => format!("stability_{}", method.name()),
+    };
+    let (json, table) = (out_dir.join(format!("{stem}.json")), out_dir.join(format!("{stem}.md")));
+    std::fs::write(&json, serde_json::to_string_pretty(&results)?)?;
+    std::fs::write(&table, &md)?;
+    println!("table: {}, data: {}", table.display(), json.display());
     let bad: Vec<&str> = results.iter().filter(|r| !r.as_expected).map(|r| r.case.as_str()).collect();
     if !bad.is_empty() {
         anyhow::bail!("stress cases not as expected: {}", bad.join(", "));
