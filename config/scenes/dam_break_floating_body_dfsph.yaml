@@ -1,8 +1,8 @@
 # The node's default scene: the dam break of dam_break_floating_body.yaml (a 0.4 m x
 # 0.5 m x 0.3 m column in a 1.2 m x 0.5 m x 0.6 m tank; a 10 cm box of density 500 on
 # the dry floor downstream, which the surge lifts, floats and throws against the far
-# wall) solved by DFSPH with particles 3.3 cm wide (1,620 fluid particles, three across
-# the box), steps of up to 5 ms: faster than real time on 2 cores (README, "Solvers").
+# wall) solved by DFSPH with particles 3.3 cm wide (1,232 fluid particles, three across
+# the box), steps of up to 5 ms: 2.5x faster than real time on 2 cores (README, "Solvers").
 name: dam_break_floating_body_dfsph
 gravity_m_s2: [0.0, 0.0, -9.81]
 container:
