@@ -13,8 +13,10 @@ pub const FLUID_BYTES: f64 = 400.0;
 
 /// What DFSPH adds per fluid particle: V grad W of each pair, 12 bytes for each of
 /// about 33.5 fluid neighbours at h = 4 r (4/3 pi (2 spacings)^3 / spacing^3; 402 bytes),
-/// boundary pairs near walls, and ten per-particle values (41 bytes); rounded up.
-pub const DFSPH_BYTES: f64 = 500.0;
+/// boundary pairs near walls, and ten per-particle values (41 bytes). Measured: 518-521
+/// more peak bytes per fluid particle than WCSPH at 11k and 94k particles (`fluidrig
+/// bench speed --method dfsph` against the WCSPH rows); rounded up.
+pub const DFSPH_BYTES: f64 = 550.0;
 
 /// Peak bytes per boundary sample while a surface is sampled (seeding grid, relaxation,
 /// the cache's copy), with headroom: `fluidrig sample` on a sphere of radius 0.5 m took

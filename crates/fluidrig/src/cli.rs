@@ -178,7 +178,10 @@ enum BenchCommand {
         /// rest; 0.1: the surge has reached the far wall).
         #[arg(long, default_value_t = 0.0)]
         flow_s: f64,
-        /// Folder for speed.json and speed.svg.
+        /// The pressure solver (DFSPH's rows also give the cost per solver iteration).
+        #[arg(long, value_enum, default_value = "wcsph")]
+        method: SolverMethod,
+        /// Folder for speed.json and speed.svg (speed_dfsph.* under DFSPH).
         #[arg(long, default_value = "bench_out")]
         out: PathBuf,
     },
@@ -196,6 +199,8 @@ enum BenchCommand {
         flow_s: f64,
         #[arg(long)]
         paired: bool,
+        #[arg(long, value_enum, default_value = "wcsph")]
+        method: SolverMethod,
     },
     /// Constant, global-CFL and individual steps against a reference: error and run time
     /// (table, JSON and SVG plot).
@@ -401,7 +406,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             };
             crate::sample_tool::run(&input, radius, iterations, relaxation, out.as_deref(), report.as_deref(), budget)
         }
-        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, flow_s, out } } => {
+        Command::Bench { which: BenchCommand::Speed { sizes, steps, threads, flow_s, method, out } } => {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads = threads.unwrap_or_else(|| if cores > 1 { vec![1, cores] } else { vec![1] });
             if threads.contains(&0) || sizes.contains(&0) || steps == 0 {
@@ -410,13 +415,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             if !(flow_s >= 0.0 && flow_s.is_finite()) {
                 return Err(input_error(format!("--flow-s must be a finite number of seconds >= 0, got {flow_s}")));
             }
-            bench::speed(&sizes, steps, &threads, flow_s, &out)
+            bench::speed(&sizes, steps, &threads, flow_s, method.method(), &out)
         }
-        Command::Bench { which: BenchCommand::SpeedRow { size, threads, steps, flow_s, paired } } => {
+        Command::Bench { which: BenchCommand::SpeedRow { size, threads, steps, flow_s, paired, method } } => {
             if size == 0 || threads == 0 || steps == 0 {
                 return Err(input_error("--size, --threads and --steps must be at least 1"));
             }
-            println!("{}", serde_json::to_string(&bench::speed_row(size, threads, steps, flow_s, paired)?)?);
+            let row = bench::speed_row(size, threads, steps, flow_s, paired, method.method())?;
+            println!("{}", serde_json::to_string(&row)?);
             Ok(())
         }
         Command::Bench { which: BenchCommand::Stepping { out, duration_factor, threads } } => {

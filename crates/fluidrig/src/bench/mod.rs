@@ -6,7 +6,7 @@ pub mod stability;
 pub mod stepping;
 
 use anyhow::Context;
-use fluidrig_sim::scene::Scene;
+use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::{Phase, PhaseTimes, Simulation};
 use serde::Serialize;
 use std::path::Path;
@@ -55,6 +55,15 @@ pub struct SpeedRow {
     /// alternating blocks.
     #[serde(default)]
     pub(crate) paired_best_speedup: Option<f64>,
+    /// `wcsph` or `dfsph`.
+    #[serde(default)]
+    pub(crate) method: String,
+    /// DFSPH: density and divergence-free iterations per timed step, and microseconds
+    /// per fluid particle and iteration of the pressure phase (over the row's own steps).
+    #[serde(default)]
+    pub(crate) iterations_per_step: Option<f64>,
+    #[serde(default)]
+    pub(crate) us_per_particle_iteration: Option<f64>,
 }
 
 /// Steps that carry the dam break to the timed state quickly: the paper's CFL rule
@@ -112,13 +121,23 @@ pub fn peak_rss_bytes() -> Option<f64> {
 /// alternating with the row's own, for [`SpeedRow::paired_speedup`]; that row's peak
 /// memory is not the row's (glibc keeps freed blocks in each thread's arena), so
 /// `bench speed` runs it in a process of its own too.
-pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paired: bool) -> anyhow::Result<SpeedRow> {
-    let scene = speed_scene(target)?;
+pub fn speed_row(
+    target: usize,
+    threads: usize,
+    steps: usize,
+    flow_s: f64,
+    paired: bool,
+    method: Method,
+) -> anyhow::Result<SpeedRow> {
+    let scene = speed_scene(target)?.with_method(method);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("worker threads")?;
     let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("worker thread")?;
     let mut sim = pool.install(|| Simulation::new(&scene))?;
     let stepper = sim.stepper;
-    sim.stepper = fluidrig_sph::time::Stepper::GlobalCfl(fast_cfl());
+    // DFSPH's own steps are already as long as the flow allows.
+    if method == Method::Wcsph {
+        sim.stepper = fluidrig_sph::time::Stepper::GlobalCfl(fast_cfl());
+    }
     pool.install(|| -> anyhow::Result<()> {
         while sim.t < flow_s {
             sim.step(flow_s - sim.t)?;
@@ -136,12 +155,17 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
     }
     let (mut times, mut single_times) = (Vec::with_capacity(steps), Vec::new());
     let (mut phases, mut single_phases) = (PhaseTimes::default(), PhaseTimes::default());
+    let mut iterations = 0u64;
+    let solver_iterations =
+        |sim: &Simulation| sim.solve_stats.density_iterations + sim.solve_stats.divergence_iterations;
     const BLOCK: usize = 5;
     while times.len() < steps {
         sim.phase_times = Default::default();
+        let before = solver_iterations(&sim);
         for _ in 0..BLOCK.min(steps - times.len()) {
             times.push(step(&mut sim, &pool)?);
         }
+        iterations += solver_iterations(&sim) - before;
         phases.add(&sim.phase_times);
         if paired && threads > 1 {
             sim.phase_times = Default::default();
@@ -157,7 +181,12 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
     let best_step = best(&times);
     let median_step = median(&mut times);
     let phase_total = phases.total().max(1e-12);
+    let dfsph = sim.world.dfsph.is_some();
     Ok(SpeedRow {
+        method: method.name().to_string(),
+        iterations_per_step: dfsph.then(|| iterations as f64 / steps as f64),
+        us_per_particle_iteration: (dfsph && iterations > 0)
+            .then(|| phases.0[Phase::Pressure as usize] * 1e6 / (iterations as f64 * n as f64)),
         fluid_particles: n,
         boundary_particles: sim.world.boundary.len(),
         particle_radius_m: scene.solver.particle_radius,
@@ -195,7 +224,14 @@ pub fn speed_row(target: usize, threads: usize, steps: usize, flow_s: f64, paire
 /// process (`fluidrig bench speed-row`); prints a table of microseconds per
 /// fluid-particle step (median step), the share of each phase, the speedup over one
 /// thread and the peak memory per particle; writes `DIR/speed.json` and `DIR/speed.svg`.
-pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_dir: &Path) -> anyhow::Result<()> {
+pub fn speed(
+    sizes: &[usize],
+    steps: usize,
+    threads: &[usize],
+    flow_s: f64,
+    method: Method,
+    out_dir: &Path,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let exe = std::env::current_exe().context("locating the fluidrig binary")?;
     let mut sizes = sizes.to_vec();
@@ -208,6 +244,8 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
             &steps.to_string(),
             "--flow-s",
             &flow_s.to_string(),
+            "--method",
+            method.name(),
         ]);
         if paired {
             cmd.arg("--paired");
@@ -220,7 +258,8 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
     };
     let state = if flow_s > 0.0 { format!("after {flow_s} s of flow") } else { "column at rest".to_string() };
     println!(
-        "dam break (Koshizuka & Oka, 3D, depth L/4), WCSPH + Akinci boundaries, {steps} timed steps per row, {state}"
+        "dam break (Koshizuka & Oka, 3D, depth L/4), {} + Akinci boundaries, {steps} timed steps per row, {state}",
+        method.name().to_uppercase()
     );
     println!("speedup: over the 1-thread row; paired: over 1-thread steps timed in the same process, alternating");
     println!(
@@ -255,8 +294,12 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
             let speedup = times(one.map(|o| o.us_per_particle_step / row.us_per_particle_step));
             let phases: Vec<String> =
                 row.phase_percent.iter().filter(|(_, v)| *v >= 0.5).map(|(k, v)| format!("{k} {v:.0}")).collect();
+            let iters = match (row.iterations_per_step, row.us_per_particle_iteration) {
+                (Some(i), Some(u)) => format!("; {i:.1} solver iterations a step, {u:.4} us per particle-iteration"),
+                _ => String::new(),
+            };
             println!(
-                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>8.3} {:>9} {:>7} {:>7} {:>8.0}  {}",
+                "{:>9} {:>9} {:>10.5} {:>7} {:>7.1} {:>9.2} {:>10.3} {:>8.3} {:>9} {:>7} {:>7} {:>8.0}  {}{iters}",
                 row.fluid_particles,
                 row.boundary_particles,
                 row.particle_radius_m,
@@ -287,15 +330,16 @@ pub fn speed(sizes: &[usize], steps: usize, threads: &[usize], flow_s: f64, out_
         .collect();
     let series: Vec<crate::plot::Series> =
         series.iter().map(|(n, p)| crate::plot::Series { name: n, points: p.clone() }).collect();
-    let svg = crate::plot::line_chart(
-        "WCSPH dam break: cost per fluid-particle step",
-        "log10(fluid particles)",
-        "microseconds per particle-step",
-        &series,
-    );
-    std::fs::write(out_dir.join("speed.svg"), svg)?;
-    std::fs::write(out_dir.join("speed.json"), serde_json::to_string_pretty(&rows)?)?;
-    println!("data: {}, plot: {}", out_dir.join("speed.json").display(), out_dir.join("speed.svg").display());
+    let title = format!("{} dam break: cost per fluid-particle step", method.name().to_uppercase());
+    let svg = crate::plot::line_chart(&title, "log10(fluid particles)", "microseconds per particle-step", &series);
+    let stem = match method {
+        Method::Wcsph => "speed".to_string(),
+        Method::Dfsph(_) => format!("speed_{}", method.name()),
+    };
+    let (json, plot) = (out_dir.join(format!("{stem}.json")), out_dir.join(format!("{stem}.svg")));
+    std::fs::write(&plot, svg)?;
+    std::fs::write(&json, serde_json::to_string_pretty(&rows)?)?;
+    println!("data: {}, plot: {}", json.display(), plot.display());
     Ok(())
 }
 
