@@ -14,6 +14,22 @@ use rayon::prelude::*;
 /// Marks a boundary particle that belongs to no moving body (the static container).
 pub const STATIC: u32 = u32::MAX;
 
+/// Force and torque on each of `bodies` bodies, summed from per-block partial sums in
+/// block order, so that the totals do not depend on the thread count.
+pub fn sum_body_forces(
+    per_block: Vec<Vec<[nalgebra::Vector3<f64>; 2]>>,
+    bodies: usize,
+) -> Vec<[nalgebra::Vector3<f64>; 2]> {
+    let mut total = vec![[nalgebra::Vector3::zeros(); 2]; bodies];
+    for blk in per_block {
+        for (t, f) in total.iter_mut().zip(blk) {
+            t[0] += f[0];
+            t[1] += f[1];
+        }
+    }
+    total
+}
+
 /// Psi_k = rho0 V_k of each of `points`, all of one body: V_k = 1 / sum_k' W_kk' over
 /// that body's particles only, so a body's volumes do not change as it moves.
 pub fn akinci_psi(points: &[Vec3], kernel: &CubicSpline, rho0: f32) -> Vec<f32> {

@@ -30,7 +30,7 @@
 //! ([`Dfsph::prepare`]) and the iterations read them instead of evaluating the kernel:
 //! a velocity update gathers one value per pair, a rate pass three.
 
-use crate::boundary_akinci2012::{BoundaryParticles, STATIC};
+use crate::boundary_akinci2012::{sum_body_forces, BoundaryParticles, STATIC};
 use crate::fluid::FluidParticles;
 use crate::kernel::CubicSpline;
 use crate::neighbours::{NeighbourLists, BLOCK};
@@ -367,14 +367,7 @@ impl Dfsph {
                 forces
             })
             .collect();
-        let mut total = vec![[V64::zeros(); 2]; nb];
-        for blk in per_block {
-            for (t, f) in total.iter_mut().zip(blk) {
-                t[0] += f[0];
-                t[1] += f[1];
-            }
-        }
-        total
+        sum_body_forces(per_block, nb)
     }
 
     /// The pressures the last solve reached, one per particle.
@@ -438,22 +431,29 @@ struct Passes<'a> {
 }
 
 impl Passes<'_> {
-    /// v_i -= dt (sum_j (k_i + k_j) G_ij + k_i sum_k G_ik) for every particle.
-    fn push(&self, v: &mut [Vec3], k: &[f32], dt: f32) {
-        let wide = self.wide;
-        v.par_chunks_mut(BLOCK)
+    /// `f(i, fluid list, block G, list's slot, out_i)` for every particle i, block by
+    /// block in parallel (one block per task, see `compute_accelerations`).
+    fn per_particle<T: Send>(&self, out: &mut [T], f: impl Fn(usize, &[u32], &BlockGrads, usize, &mut T) + Sync) {
+        out.par_chunks_mut(BLOCK)
             .zip(self.lists.blocks.par_iter())
             .zip(self.grads.par_iter())
             .enumerate()
             .with_max_len(1)
-            .for_each(|(b, ((v, blk), g))| {
-                for (l, vi) in v.iter_mut().enumerate() {
-                    let i = b * BLOCK + l;
+            .for_each(|(b, ((out, blk), g))| {
+                for (l, o) in out.iter_mut().enumerate() {
                     let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
-                    let sum = push_sum(k, i, &blk.fluid[s..e], g, s, wide);
-                    *vi -= (sum + self.bnd_sum[i] * (self.mirror * k[i])) * dt;
+                    f(b * BLOCK + l, &blk.fluid[s..e], g, s, o);
                 }
             });
+    }
+
+    /// v_i -= dt (sum_j (k_i + k_j) G_ij + k_i sum_k G_ik) for every particle.
+    fn push(&self, v: &mut [Vec3], k: &[f32], dt: f32) {
+        let wide = self.wide;
+        self.per_particle(v, |i, list, g, slot, vi| {
+            let sum = push_sum(k, i, list, g, slot, wide);
+            *vi -= (sum + self.bnd_sum[i] * (self.mirror * k[i])) * dt;
+        });
     }
 
     /// `src_i = source(D_i, i)` for every particle, D_i the density change rate of the
@@ -470,19 +470,10 @@ impl Passes<'_> {
         projected: bool,
     ) -> f64 {
         let wide = self.wide;
-        src.par_chunks_mut(BLOCK)
-            .zip(self.lists.blocks.par_iter())
-            .zip(self.grads.par_iter())
-            .enumerate()
-            .with_max_len(1)
-            .for_each(|(b, ((src, blk), g))| {
-                for (l, out) in src.iter_mut().enumerate() {
-                    let i = b * BLOCK + l;
-                    let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
-                    let d = rate_sum(v, i, &blk.fluid[s..e], g, s, wide) + v[i].dot(&self.bnd_sum[i]) - flux[i];
-                    *out = source(d, i);
-                }
-            });
+        self.per_particle(src, |i, list, g, slot, out| {
+            let d = rate_sum(v, i, list, g, slot, wide) + v[i].dot(&self.bnd_sum[i]) - flux[i];
+            *out = source(d, i);
+        });
         let n = src.len();
         let residual = |i: usize| {
             let s = src[i] as f64;

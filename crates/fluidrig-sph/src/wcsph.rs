@@ -13,7 +13,7 @@
 //!
 //! h is the kernel's support radius throughout, so alpha and sigma are relative to it.
 
-use crate::boundary_akinci2012::{BoundaryParticles, STATIC};
+use crate::boundary_akinci2012::{sum_body_forces, BoundaryParticles, STATIC};
 use crate::fluid::FluidParticles;
 use crate::kernel::CubicSpline;
 use crate::neighbours::{block_chunks, NeighbourLists, BLOCK};
@@ -192,14 +192,7 @@ pub fn compute_accelerations(f: &mut FluidParticles, w: ForceInputs) -> Vec<[V64
                 forces
             })
             .collect();
-    let mut total = vec![[V64::zeros(); 2]; nb];
-    for blk in per_block {
-        for (t, f) in total.iter_mut().zip(blk) {
-            t[0] += f[0];
-            t[1] += f[1];
-        }
-    }
-    total
+    sum_body_forces(per_block, nb)
 }
 
 /// What the fluid-fluid terms of the force pass read.

@@ -236,12 +236,7 @@ impl FluidWorld {
     /// [`wcsph::compute_densities`]); the active ones were summed by [`Self::build_lists`].
     /// Under DFSPH, what the solves need of the new lists ([`Dfsph::prepare`]).
     pub fn compute_densities(&mut self) {
-        let inputs = SolveInputs {
-            lists: &self.lists,
-            boundary: &self.boundary,
-            rho0: self.params.rho0,
-            mass: self.params.mass,
-        };
+        let inputs = solve_inputs(&self.lists, &self.boundary, &self.params);
         match self.dfsph.as_mut() {
             Some(d) => d.prepare(&self.fluid, &self.kernel, inputs),
             None => wcsph::compute_densities(&mut self.fluid, self.params),
@@ -254,12 +249,7 @@ impl FluidWorld {
     /// `None` under WCSPH.
     pub fn solve_density(&mut self, dt: Real) -> Option<Solve> {
         let d = self.dfsph.as_mut()?;
-        let inputs = SolveInputs {
-            lists: &self.lists,
-            boundary: &self.boundary,
-            rho0: self.params.rho0,
-            mass: self.params.mass,
-        };
+        let inputs = solve_inputs(&self.lists, &self.boundary, &self.params);
         let out = d.density_solve(&mut self.fluid, dt, inputs);
         let forces = d.reactions(d.last_pressures(), inputs, &self.body_com);
         let impulse = std::mem::take(&mut self.pending_impulse);
@@ -277,12 +267,7 @@ impl FluidWorld {
     /// impulse on the bodies is kept for the next step. `None` under WCSPH.
     pub fn solve_divergence(&mut self, dt: Real) -> Option<Solve> {
         let d = self.dfsph.as_mut()?;
-        let inputs = SolveInputs {
-            lists: &self.lists,
-            boundary: &self.boundary,
-            rho0: self.params.rho0,
-            mass: self.params.mass,
-        };
+        let inputs = solve_inputs(&self.lists, &self.boundary, &self.params);
         let out = d.divergence_solve(&mut self.fluid, dt, inputs);
         let mut impulse = d.reactions(&self.fluid.kappa_v, inputs, &self.body_com);
         for f in &mut impulse {
@@ -396,4 +381,10 @@ impl FluidWorld {
     pub fn first_non_finite(&self) -> Option<usize> {
         (0..self.fluid.len()).into_par_iter().find_first(|&i| !self.fluid.is_finite_at(i))
     }
+}
+
+/// What DFSPH's passes read of a world (its fields, so that the solver may be borrowed
+/// mutably beside them).
+fn solve_inputs<'a>(lists: &'a NeighbourLists, boundary: &'a BoundaryParticles, p: &WcsphParams) -> SolveInputs<'a> {
+    SolveInputs { lists, boundary, rho0: p.rho0, mass: p.mass }
 }
