@@ -141,6 +141,11 @@ fn blob_hits_body(method: Method) {
         let c = sim.coupling.as_ref().expect("coupled");
         let vb = c.rigid.body(0).linvel();
         assert!(vb.x > 0.05, "the blob pushed the body along +x ({} m/s)", vb.x);
+        // The blob starts 4 cm from the box (its particles reach 2.8 cm from its centre,
+        // the margin is 1.5 h = 1.2 cm): until it comes near, the box's boundary
+        // particles are neither moved nor re-sorted, and the momentum above is exact.
+        let (skipped, _) = c.skipped();
+        assert!(skipped > 0, "the box's particles were left in place while no fluid was near");
         // 1e-4: the bound; pair forces are exactly antisymmetric in f32 and
         // the body gets exactly the negated boundary terms, so only rounding remains.
         assert!(worst <= 1e-4, "{}, z offset {zoff}: momentum drift {worst:.2e} of the total", method.name());

@@ -1,6 +1,7 @@
 //! The stress suite of `fluidrig bench stability` (quick variant: 10,000 steps at rest)
 //! as a test: the cases meant to be stable finish with no NaN and nothing escaped, and
-//! the step that is too large is stopped with the step and the cause.
+//! the step that is too large is stopped with the step and the cause. Under WCSPH:
+//! DFSPH does not hold it yet (README, "Solvers").
 
 mod common;
 use common::temp_dir;
@@ -9,7 +10,7 @@ use common::temp_dir;
 fn the_stress_suite_holds() {
     let dir = temp_dir("stability");
     // The bench itself fails when a case misbehaves; the JSON is checked here too.
-    let run = fluidrig::bench::stability::stability(&dir, true);
+    let run = fluidrig::bench::stability::stability(&dir, true, fluidrig_sim::scene::Method::Wcsph);
     let text = std::fs::read_to_string(dir.join("stability.json")).expect("stability.json");
     let cases: serde_json::Value = serde_json::from_str(&text).expect("json");
     let cases = cases.as_array().expect("a list of cases");

@@ -25,6 +25,11 @@ pub struct Report {
     pub(crate) active_fraction: f64,
     /// Steps an adaptive mode halved to keep a particle under the speed and CFL bounds.
     pub(crate) dt_reductions: u64,
+    /// Work skipped for bodies away from the fluid: body-steps whose boundary particles
+    /// were neither moved nor re-sorted, and those particles' moves (absent without
+    /// bodies).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) skipped_body_updates: Option<BTreeMap<String, u64>>,
     /// DFSPH's pressure solves (absent under WCSPH).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pressure_solves: Option<SolveSummary>,
@@ -123,6 +128,10 @@ impl Report {
             time_stepping: sim.stepper.mode().to_string(),
             active_fraction: sim.active_fraction(),
             dt_reductions: st.reductions,
+            skipped_body_updates: sim.coupling.as_ref().map(|c| {
+                let (body_steps, particles) = c.skipped();
+                BTreeMap::from([("body_steps".to_string(), body_steps), ("particle_moves".to_string(), particles)])
+            }),
             pressure_solves: sim.world.dfsph.is_some().then(|| {
                 let s = &sim.solve_stats;
                 let n = s.steps.max(1) as f64;

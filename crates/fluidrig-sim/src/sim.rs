@@ -449,7 +449,7 @@ impl Simulation {
         if let Some(c) = self.coupling.as_mut().filter(|_| !self.settling) {
             pt.time(Phase::Rigid, || {
                 c.step(w, dt);
-                c.update_boundary(w);
+                c.update_moving_boundary(w);
             });
         }
         if let Some(i) = w.first_non_finite() {

@@ -334,6 +334,20 @@ impl FluidWorld {
         self.fluid.v.par_iter_mut().for_each(|v| *v *= factor);
     }
 
+    /// The box around every fluid particle (lowest and highest coordinates), `None`
+    /// without fluid.
+    pub fn fluid_bounds(&self) -> Option<(Vec3, Vec3)> {
+        let x = &self.fluid.x;
+        let empty = || (Vec3::repeat(Real::INFINITY), Vec3::repeat(Real::NEG_INFINITY));
+        let (lo, hi) = x
+            .par_iter()
+            // A pass of a few microseconds: tasks of a few thousand particles.
+            .with_min_len(8192)
+            .fold(empty, |(lo, hi), p| (lo.inf(p), hi.sup(p)))
+            .reduce(empty, |a, b| (a.0.inf(&b.0), a.1.sup(&b.1)));
+        (!x.is_empty()).then_some((lo, hi))
+    }
+
     /// Largest particle speed (exact for any thread count: max is associative).
     pub fn max_speed(&self) -> Real {
         self.fluid.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, Real::max)

@@ -57,6 +57,8 @@ pub struct CoupledBody {
     pub range: Range<usize>,
     /// The same particles in the body's frame.
     pub(crate) local: Vec<GVec>,
+    /// The largest distance of a particle from the body's frame origin.
+    pub(crate) reach: f32,
 }
 
 /// How a body's boundary particles are made: mesh and package folders, the kernel and
@@ -79,6 +81,20 @@ pub struct Coupling {
     /// Every collision shape at its initial world pose, to clear the fluid out of it.
     /// with the index of its group in `bodies`.
     initial_shapes: Vec<(usize, Isometry3<f64>, Box<dyn LevelSet>)>,
+    /// Which bodies' particles were left where they were (see
+    /// [`Coupling::update_moving_boundary`]), and how much that saved.
+    skip: std::sync::Mutex<Skipped>,
+}
+
+/// Bodies whose boundary particles [`Coupling::update_moving_boundary`] left in place.
+#[derive(Debug, Default, Clone)]
+pub struct Skipped {
+    /// Per body: the frame origin at which its particles were last written (`None`:
+    /// not known, so they are written).
+    written: Vec<Option<GVec>>,
+    /// Body-steps and particle moves skipped over the run.
+    pub body_steps: u64,
+    pub particles: u64,
 }
 
 struct Group {
@@ -153,7 +169,7 @@ impl Coupling {
         let mut rigid = RigidWorld::new(to_glam(scene.gravity));
         let c = &scene.container;
         rigid.add_tank(c.min, c.max, c.open_top);
-        Coupling { rigid, bodies: Vec::new(), initial_shapes: Vec::new() }
+        Coupling { rigid, bodies: Vec::new(), initial_shapes: Vec::new(), skip: Default::default() }
     }
 
     /// Builds the scene's bodies in rapier (with the tank as fixed colliders), URDF link
@@ -180,6 +196,7 @@ impl Coupling {
     /// boundary particles appended to `src`; returns the range of its groups in
     /// `bodies`. On error nothing is added.
     pub fn add_body(&mut self, b: &Body, how: &BodySampling, src: &mut BoundarySource) -> Result<Range<usize>, String> {
+        self.forget_written();
         let first = self.bodies.len();
         let shapes_before = self.initial_shapes.len();
         let result = self.try_add_body(b, how, src);
@@ -271,7 +288,15 @@ impl Coupling {
             let world_pts: Vec<Vec3> = local.iter().map(|p| to_sph(pose.transform_point(*p))).collect();
             let range = src.push(&world_pts, &psi, index as u32);
             self.initial_shapes.extend(shapes.into_iter().map(|(p, ls)| (index, p, ls)));
-            self.bodies.push(CoupledBody { name: g.name, primitive: g.primitive, dynamic: g.dynamic, range, local });
+            let reach = local.iter().map(|p| p.length()).fold(0.0f32, f32::max);
+            self.bodies.push(CoupledBody {
+                name: g.name,
+                primitive: g.primitive,
+                dynamic: g.dynamic,
+                range,
+                local,
+                reach,
+            });
         }
         for j in joints {
             let frame = |anchor: &nalgebra::Vector3<f64>, axis: &nalgebra::Vector3<f64>| {
@@ -297,6 +322,7 @@ impl Coupling {
     /// Removes the groups `groups` (one body's, contiguous) from rapier, the coupling and
     /// `src`; later groups move down, their boundary particles renumbered.
     pub fn remove_groups(&mut self, groups: Range<usize>, src: &mut BoundarySource) {
+        self.forget_written();
         if groups.is_empty() {
             return;
         }
@@ -344,7 +370,54 @@ impl Coupling {
     /// Moves the bodies' boundary particles to their poses, with each body's velocity at
     /// each particle, and re-sorts the boundary if anything moved.
     pub fn update_boundary(&self, w: &mut FluidWorld) {
+        self.write_boundary(w, &|_, _| false);
+    }
+
+    /// [`Self::update_boundary`] after a step, but a body that touches no fluid keeps
+    /// its particles where they are, unsorted again: one whose particles, where they are
+    /// and where it now is, lie further than 1.5 h from the box around every fluid
+    /// particle (no fluid particle can list them; they are written again as soon as it
+    /// comes near). The bodies themselves move on in rapier.
+    pub fn update_moving_boundary(&self, w: &mut FluidWorld) {
+        let Some((lo, hi)) = w.fluid_bounds() else {
+            // No fluid: nothing reads any body's particles.
+            return self.write_boundary(w, &|i, _| {
+                self.skip.lock().is_ok_and(|s| s.written.get(i).is_some_and(|x| x.is_some()))
+            });
+        };
+        let margin = 1.5 * w.params.h;
+        let far = |c: GVec, reach: f32| {
+            let c = to_sph(c);
+            let gap = (lo - c).sup(&(c - hi)).sup(&Vec3::zeros());
+            gap.norm() > reach + margin
+        };
+        let skip = |i: usize, origin: GVec| -> bool {
+            let reach = self.bodies[i].reach;
+            let written = self.skip.lock().map(|s| s.written.get(i).copied().flatten()).unwrap_or(None);
+            far(origin, reach) && written.is_some_and(|at| far(at, reach))
+        };
+        self.write_boundary(w, &skip);
+    }
+
+    /// After bodies were added, removed or placed by hand: every body's particles are
+    /// written in the next update.
+    fn forget_written(&mut self) {
+        if let Ok(s) = self.skip.get_mut() {
+            s.written.clear();
+        }
+    }
+
+    /// Body-steps and particle moves [`Self::update_moving_boundary`] skipped so far.
+    pub fn skipped(&self) -> (u64, u64) {
+        self.skip.lock().map(|s| (s.body_steps, s.particles)).unwrap_or((0, 0))
+    }
+
+    /// Writes the moving bodies' particles (position and velocity) where each body is,
+    /// but for those `keep(i, origin)` leaves where they are; re-sorts the boundary if
+    /// any moved.
+    fn write_boundary(&self, w: &mut FluidWorld, keep: &dyn Fn(usize, GVec) -> bool) {
         let mut moved = false;
+        let mut kept = Vec::new();
         for (i, b) in self.bodies.iter().enumerate() {
             let rb = self.rigid.body(i);
             let com = rb.center_of_mass();
@@ -353,12 +426,27 @@ impl Coupling {
                 continue;
             }
             let (pose, v, omega) = (*rb.position(), rb.linvel(), rb.angvel());
+            if keep(i, pose.translation) {
+                kept.push(i);
+                continue;
+            }
             for (k, p) in b.range.clone().zip(&b.local) {
                 let x = pose.transform_point(*p);
                 w.boundary_source.x[k] = to_sph(x);
                 w.boundary_source.v[k] = to_sph(v + omega.cross(x - com));
             }
             moved = true;
+        }
+        if let Ok(mut s) = self.skip.lock() {
+            s.written.resize(self.bodies.len(), None);
+            for (i, b) in self.bodies.iter().enumerate() {
+                if kept.contains(&i) {
+                    s.body_steps += 1;
+                    s.particles += b.range.len() as u64;
+                } else if b.dynamic {
+                    s.written[i] = Some(self.rigid.body(i).position().translation);
+                }
+            }
         }
         if moved {
             w.rebuild_boundary();
@@ -378,6 +466,7 @@ impl Coupling {
         angvel: [f64; 3],
         w: &mut FluidWorld,
     ) {
+        self.forget_written();
         let delta = to_pose(pose) * self.rigid.body(root).position().inverse();
         let (v, omega) = (to_glam(linvel), to_glam(angvel));
         for i in groups.clone() {
