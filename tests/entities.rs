@@ -37,7 +37,7 @@ fn spawn_delete_and_place_keep_the_world_consistent() {
     let (n0, b0) = (s.world.fluid.len(), s.world.boundary.len());
 
     // Into the middle of the water block (z 0.1..0.2): the fluid there makes way.
-    let removed = s.spawn(body("cube", CUBE, [0.07, 0.1, 0.15])).expect("spawns");
+    let removed = s.spawn(body("cube", CUBE, [0.07, 0.1, 0.15]), None).expect("spawns");
     // A 5 cm cube with half a spacing (1 cm) of margin takes (5+2)^3 / 2^3 ~ 43 lattice
     // sites of 2 cm at most, and at least the 2^3 sites wholly inside it.
     assert!((8..=64).contains(&removed), "fluid removed by the spawn: {removed}");
@@ -53,10 +53,10 @@ fn spawn_delete_and_place_keep_the_world_consistent() {
 
     // Refused edits change nothing.
     let hash = s.state_hash();
-    assert_eq!(s.spawn(body("cube", CUBE, [0.1, 0.1, 0.3])), Err(EditError::NameTaken("cube".into())));
-    assert!(matches!(s.spawn(body("bad", "<robot name='x'><link", [0.1, 0.1, 0.3])), Err(EditError::Parse(_))));
-    assert!(matches!(s.spawn(body("far", CUBE, [0.1, 0.1, 3.0])), Err(EditError::BadPose(_))));
-    assert!(matches!(s.spawn(body("a/b", CUBE, [0.1, 0.1, 0.3])), Err(EditError::BadName(_))));
+    assert_eq!(s.spawn(body("cube", CUBE, [0.1, 0.1, 0.3]), None), Err(EditError::NameTaken("cube".into())));
+    assert!(matches!(s.spawn(body("bad", "<robot name='x'><link", [0.1, 0.1, 0.3]), None), Err(EditError::Parse(_))));
+    assert!(matches!(s.spawn(body("far", CUBE, [0.1, 0.1, 3.0]), None), Err(EditError::BadPose(_))));
+    assert!(matches!(s.spawn(body("a/b", CUBE, [0.1, 0.1, 0.3]), None), Err(EditError::BadName(_))));
     assert_eq!(s.delete("nope"), Err(EditError::NotFound("nope".into())));
     assert_eq!(s.state_hash(), hash);
     assert_eq!(names(&s), ["box", "pillar", "cube"]);
@@ -93,7 +93,7 @@ fn issue_22_nan_collision_origin_is_refused_and_the_fluid_kept() {
   <collision><origin xyz="nan 0 0"/><geometry><box size="0.05 0.05 0.05"/></geometry></collision></link></robot>"#;
     let mut s = sim();
     let (n0, hash) = (s.world.fluid.len(), s.state_hash());
-    let e = s.spawn(body("nan_o", NAN_ORIGIN, [0.07, 0.1, 0.15])).expect_err("a NaN origin is refused");
+    let e = s.spawn(body("nan_o", NAN_ORIGIN, [0.07, 0.1, 0.15]), None).expect_err("a NaN origin is refused");
     let msg = e.to_string();
     assert!(msg.contains("link `base`") && msg.contains("origin must be finite"), "{msg}");
     assert_eq!(s.world.fluid.len(), n0, "no fluid made way");
@@ -110,7 +110,7 @@ fn issue_22_an_oversized_spawn_is_refused_and_the_scene_goes_on() {
   <collision><geometry><box size="1e7 1e7 1e7"/></geometry></collision></link></robot>"#;
     let mut s = sim();
     let (n0, hash) = (s.world.fluid.len(), s.state_hash());
-    let e = s.spawn(body("big", BIG, [0.07, 0.1, 0.15])).expect_err("too big to sample");
+    let e = s.spawn(body("big", BIG, [0.07, 0.1, 0.15]), None).expect_err("too big to sample");
     assert!(e.to_string().contains("memory budget"), "{e}");
     assert_eq!((s.world.fluid.len(), s.state_hash(), s.entities().len()), (n0, hash, 2));
     s.step(f64::INFINITY).expect("the scene goes on");
@@ -127,8 +127,69 @@ fn issue_22_a_spawn_over_the_simulations_budget_is_refused() {
     let budget = Budget { bytes: 1.5 * Estimate::of(&scene).bytes(), why: "test" };
     let mut s = Simulation::within(&scene, true, budget).expect("the scene fits");
     let n0 = s.world.fluid.len();
-    let e = s.spawn(body("slab", &CUBE.replace("0.05 0.05 0.05", "1 1 1"), [0.07, 0.1, 0.15])).expect_err("over");
+    let e = s.spawn(body("slab", &CUBE.replace("0.05 0.05 0.05", "1 1 1"), [0.07, 0.1, 0.15]), None).expect_err("over");
     assert!(e.to_string().contains("over the memory budget") && e.to_string().contains("(test)"), "{e}");
     assert_eq!((s.world.fluid.len(), s.entities().len()), (n0, 2));
-    s.spawn(body("cube", CUBE, [0.07, 0.1, 0.15])).expect("a 5 cm cube fits");
+    s.spawn(body("cube", CUBE, [0.07, 0.1, 0.15]), None).expect("a 5 cm cube fits");
+}
+
+/// Issue 22: any DDS participant can spawn, so a spawned URDF may read files only
+/// under the spawn roots; outside them the refusal is the same whether the file exists
+/// or not (a remote caller learns nothing about the host's files), and a mesh under a
+/// root loads as before.
+#[test]
+fn issue_22_spawned_files_outside_the_roots_are_refused_alike() {
+    use fluidrig_sim::assets::FileRoots;
+    let dir = std::env::temp_dir().join(format!("fluidrig-roots-{}", std::process::id()));
+    let (inside, outside) = (dir.join("inside"), dir.join("outside"));
+    for d in [&inside, &outside] {
+        std::fs::create_dir_all(d).expect("temp dir");
+    }
+    std::fs::copy(repo_path("urdf/meshes/cube.stl"), inside.join("cube.stl")).expect("mesh");
+    std::fs::copy(repo_path("urdf/meshes/cube.stl"), outside.join("cube.stl")).expect("mesh");
+    std::fs::write(outside.join("cube.urdf"), CUBE).expect("urdf");
+    // A link inside the root that points out of it.
+    let _ = std::os::unix::fs::symlink(&outside, inside.join("escape"));
+    let roots = FileRoots::new([inside.clone()]);
+    let mesh = |file: &str| {
+        CUBE.replace("<box size=\"0.05 0.05 0.05\"/>", &format!("<mesh filename=\"{file}\" scale=\"0.5 0.5 0.5\"/>"))
+    };
+    let mut s = sim();
+    let (n0, hash) = (s.world.fluid.len(), s.state_hash());
+    let refusal = |s: &mut Simulation, b: Body, shown: &str| {
+        let e = s.spawn(b, Some(&roots)).expect_err("outside the roots");
+        // The caller's own words come back; nothing else about the path.
+        let msg = e.to_string().replace(shown, "PATH");
+        assert!(msg.contains("spawn roots") && !msg.contains("not found") && !msg.contains("no such"), "{msg}");
+        (std::mem::discriminant(&e), msg)
+    };
+    let mut seen = Vec::new();
+    for file in [outside.join("cube.stl"), outside.join("missing.stl"), inside.join("escape/cube.stl")] {
+        let url = format!("file://{}", file.display());
+        seen.push(refusal(&mut s, body("m", &mesh(&url), [0.07, 0.1, 0.15]), &url));
+    }
+    assert!(matches!(
+        s.spawn(body("m", &mesh("file:///etc/passwd"), [0.07, 0.1, 0.15]), Some(&roots)),
+        Err(EditError::MissingAssets(_))
+    ));
+    for file in [outside.join("cube.urdf"), outside.join("missing.urdf"), inside.join("../outside/cube.urdf")] {
+        let b = Body {
+            source: BodySource::Urdf { path: file.clone(), fixed_root: false },
+            ..body("u", CUBE, [0.07, 0.1, 0.15])
+        };
+        let shown = file.display().to_string();
+        let (kind, msg) = refusal(&mut s, b, &shown);
+        assert_eq!(kind, std::mem::discriminant(&EditError::NoResource(String::new())), "{msg}");
+        seen.push((kind, msg));
+    }
+    assert!(seen[..3].windows(2).all(|w| w[0] == w[1]), "mesh refusals differ: {seen:?}");
+    assert!(seen[3..].windows(2).all(|w| w[0] == w[1]), "URDF refusals differ: {seen:?}");
+    assert_eq!((s.world.fluid.len(), s.state_hash(), s.entities().len()), (n0, hash, 2), "nothing changed");
+    // Under the root: a missing file is said to be missing, a present one loads.
+    let url = format!("file://{}", inside.join("missing.stl").display());
+    let e = s.spawn(body("m", &mesh(&url), [0.07, 0.1, 0.15]), Some(&roots)).expect_err("missing");
+    assert!(e.to_string().contains("not found"), "{e}");
+    let url = format!("file://{}", inside.join("cube.stl").display());
+    s.spawn(body("m", &mesh(&url), [0.07, 0.1, 0.15]), Some(&roots)).expect("a mesh under the root spawns");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -13,7 +13,7 @@ fn tmp(name: &str) -> PathBuf {
 
 #[test]
 fn fixed_joints_merge_links_with_total_mass_and_centre_of_mass() {
-    let m = load_robot(&repo_path("urdf/sculpture.urdf"), &[]).expect("loads");
+    let m = load_robot(&repo_path("urdf/sculpture.urdf"), &[], None).expect("loads");
     assert_eq!(m.groups.len(), 1, "plinth and torus are one rigid body");
     let g = &m.groups[0];
     assert_eq!(g.links.len(), 2);
@@ -35,7 +35,7 @@ fn fixed_joints_merge_links_with_total_mass_and_centre_of_mass() {
 
 #[test]
 fn revolute_joint_keeps_its_frame_and_limits() {
-    let m = load_robot(&repo_path("urdf/flap_gate.urdf"), &[]).expect("loads");
+    let m = load_robot(&repo_path("urdf/flap_gate.urdf"), &[], None).expect("loads");
     assert_eq!(m.groups.len(), 2);
     assert_eq!(m.joints.len(), 1);
     let j = &m.joints[0];
@@ -59,7 +59,7 @@ fn package_paths_resolve_meshes() {
            <collision><geometry><mesh filename="package://my_pkg/meshes/cube.stl" scale="2 2 2"/></geometry></collision></link></robot>"#,
     )
     .expect("write");
-    let m = load_robot(&urdf, std::slice::from_ref(&root)).expect("resolves");
+    let m = load_robot(&urdf, std::slice::from_ref(&root), None).expect("resolves");
     let ShapeSource::Mesh { path, scale } = &m.groups[0].shapes[0].1 else { panic!("mesh") };
     assert_eq!(path, &meshes.join("cube.stl"));
     assert_eq!(*scale, [2.0; 3]);
@@ -108,7 +108,7 @@ fn bad_urdfs_name_the_file_and_the_element() {
     for (name, text, needles) in cases {
         let p = tmp(name);
         std::fs::write(&p, text).expect("write");
-        let e = load_robot(&p, &[]).expect_err(name).to_string();
+        let e = load_robot(&p, &[], None).expect_err(name).to_string();
         for n in needles {
             assert!(e.contains(n), "{name}: `{n}` in {e}");
         }

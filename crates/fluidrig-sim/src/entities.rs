@@ -7,7 +7,7 @@
 //! removes all of its groups; placing moves them rigidly. Each leaves the world ready for
 //! the next step (fresh neighbour lists and densities).
 
-use crate::assets::AssetError;
+use crate::assets::{load_robot, load_robot_text, AssetError, FileRoots, OUTSIDE_ROOTS};
 use crate::bodies::{container_walls, sampling_params};
 use crate::coupling::{BodySampling, BodyState, Coupling};
 use crate::scene::{check_entity_name, Body, BodySource};
@@ -43,6 +43,10 @@ pub enum EditError {
     Parse(String),
     #[error("{0}")]
     MissingAssets(String),
+    /// A URDF file that cannot be used: missing, or outside the spawn roots (the
+    /// same words either way).
+    #[error("{0}")]
+    NoResource(String),
     #[error("{0}")]
     BadPose(String),
     #[error("{0}")]
@@ -89,8 +93,10 @@ impl Simulation {
     }
 
     /// Adds `body` where it says, taking out the fluid within half a spacing of it (as
-    /// at the start of a scene); returns how many fluid particles made way.
-    pub fn spawn(&mut self, body: Body) -> Result<usize, EditError> {
+    /// at the start of a scene); returns how many fluid particles made way. Under
+    /// `roots` (a body sent by a remote caller) its URDF file and meshes must lie under
+    /// them ([`FileRoots::admits`]).
+    pub fn spawn(&mut self, body: Body, roots: Option<&FileRoots>) -> Result<usize, EditError> {
         if !self.editable {
             return Err(EditError::Failed("this simulation was not built for editing".into()));
         }
@@ -107,13 +113,29 @@ impl Simulation {
                 body.position, c.min, c.max
             )));
         }
-        // Classify what is wrong with URDF text before anything is built.
-        if let BodySource::UrdfText { text, label, .. } = &body.source {
-            let dir = self.scene.package_paths.first().map_or(std::path::Path::new("."), |p| p.as_path());
-            crate::assets::load_robot_text(text, label, dir, &self.scene.package_paths).map_err(|e| match e {
-                AssetError::MeshNotFound { .. } => EditError::MissingAssets(e.to_string()),
-                _ => EditError::Parse(e.to_string()),
-            })?;
+        // Classify what is wrong with the URDF before anything is built.
+        let classify = |e: AssetError| match e {
+            AssetError::MeshNotFound { .. } | AssetError::MeshOutsideRoots { .. } => {
+                EditError::MissingAssets(e.to_string())
+            }
+            _ => EditError::Parse(e.to_string()),
+        };
+        match &body.source {
+            BodySource::UrdfText { text, label, .. } => {
+                let dir = self.scene.package_paths.first().map_or(std::path::Path::new("."), |p| p.as_path());
+                load_robot_text(text, label, dir, &self.scene.package_paths, roots).map_err(classify)?;
+            }
+            BodySource::Urdf { path, .. } => {
+                let shown = path.display();
+                if roots.is_some_and(|r| !r.admits(path)) {
+                    return Err(EditError::NoResource(format!("`{shown}` refused: {OUTSIDE_ROOTS}")));
+                }
+                if !path.is_file() {
+                    return Err(EditError::NoResource(format!("`{shown}`: no such file")));
+                }
+                load_robot(path, &self.scene.package_paths, roots).map_err(classify)?;
+            }
+            BodySource::Primitive { .. } => {}
         }
         let s = &self.scene.solver;
         let spacing = s.spacing();
@@ -129,6 +151,7 @@ impl Simulation {
             offset,
             params: &params,
             budget: self.budget,
+            roots,
         };
         let groups = coupling.add_body(&body, &how, &mut self.world.boundary_source).map_err(EditError::Failed)?;
         let moves = coupling.bodies.iter().map(|b| b.dynamic).collect();

@@ -48,10 +48,13 @@ pub struct Config {
     pub(crate) world_frame: String,
     /// GiB a scene and the bodies spawned into it may take; 0: half the memory available.
     pub(crate) max_memory_gib: f64,
+    /// Folders, besides the scene's package paths and AMENT_PREFIX_PATH, under which
+    /// spawned URDFs may read files.
+    pub(crate) spawn_roots: Vec<PathBuf>,
 }
 
 /// Parameter names, in the order they are declared.
-pub const PARAMETERS: [&str; 10] = [
+pub const PARAMETERS: [&str; 11] = [
     "scene",
     "publish_rate",
     "point_fields",
@@ -62,10 +65,12 @@ pub const PARAMETERS: [&str; 10] = [
     "start_paused",
     "world_frame",
     "max_memory_gib",
+    "spawn_roots",
 ];
 
-/// Parameters that take effect only at start.
-pub const READ_ONLY: [&str; 2] = ["reliability", "start_paused"];
+/// Parameters that take effect only at start (`spawn_roots` too: any DDS participant
+/// can set parameters, and must not widen what the node reads).
+pub const READ_ONLY: [&str; 3] = ["reliability", "start_paused", "spawn_roots"];
 
 fn as_f64(v: &ParamValue) -> Option<f64> {
     match v {
@@ -89,6 +94,7 @@ impl Config {
             start_paused: false,
             world_frame: "world".into(),
             max_memory_gib: 0.0,
+            spawn_roots: Vec::new(),
         }
     }
 
@@ -154,6 +160,15 @@ impl Config {
                 Some(g) if g.is_finite() && g >= 0.0 => self.max_memory_gib = g,
                 _ => return bad("GiB >= 0 (0: half the memory available)"),
             },
+            "spawn_roots" => match v {
+                ParamValue::StringArray(a) if a.iter().all(|p| !p.is_empty()) => {
+                    self.spawn_roots = a.iter().map(PathBuf::from).collect()
+                }
+                ParamValue::String(s) => {
+                    self.spawn_roots = s.split(':').filter(|p| !p.is_empty()).map(PathBuf::from).collect()
+                }
+                _ => return bad("a list of folders (or one string, `:`-separated)"),
+            },
             _ => return Err(ParamError::Unknown { name: name.to_string() }),
         }
         Ok(())
@@ -177,6 +192,9 @@ impl Config {
             "real_time_factor" => ParamValue::Double(self.real_time_factor),
             "start_paused" => ParamValue::Bool(self.start_paused),
             "max_memory_gib" => ParamValue::Double(self.max_memory_gib),
+            "spawn_roots" => {
+                ParamValue::StringArray(self.spawn_roots.iter().map(|p| p.display().to_string()).collect())
+            }
             _ => ParamValue::String(self.world_frame.clone()),
         }
     }

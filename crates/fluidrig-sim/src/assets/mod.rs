@@ -5,6 +5,10 @@
 //! the scene's package paths (as `PATH/PKG/REST`, then `PATH/REST`), then
 //! `share/PKG/REST` under each entry of `AMENT_PREFIX_PATH`, then `REST` beside the
 //! URDF; plain relative paths beside the URDF.
+//!
+//! A spawned URDF (any DDS participant can send one) reads files only under
+//! [`FileRoots`]: a path outside them is refused before anything is opened, with the
+//! same words whether or not it exists.
 
 pub mod mesh;
 
@@ -21,6 +25,76 @@ pub enum AssetError {
     Link { file: String, link: String, why: String },
     #[error("{file}: link `{link}`: mesh `{mesh}` not found (tried {tried})")]
     MeshNotFound { file: String, link: String, mesh: String, tried: String },
+    #[error("{file}: link `{link}`: mesh `{mesh}` refused: {OUTSIDE_ROOTS}")]
+    MeshOutsideRoots { file: String, link: String, mesh: String },
+}
+
+/// Why a spawned URDF's file was refused (said the same way whether or not it exists).
+pub const OUTSIDE_ROOTS: &str = "a spawned URDF may name files only under the node's spawn roots \
+     (the scene's package paths, AMENT_PREFIX_PATH's share folders and the `spawn_roots` parameter)";
+
+/// The folders under which spawned URDFs may read files (canonical paths).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FileRoots {
+    roots: Vec<PathBuf>,
+}
+
+impl FileRoots {
+    /// The folders in `paths` that exist (others can hold nothing).
+    pub fn new(paths: impl IntoIterator<Item = PathBuf>) -> FileRoots {
+        let mut roots: Vec<PathBuf> = paths.into_iter().filter_map(|p| p.canonicalize().ok()).collect();
+        roots.sort();
+        roots.dedup();
+        FileRoots { roots }
+    }
+
+    /// `package_paths`, the `share` folder of every `AMENT_PREFIX_PATH` entry, and `extra`.
+    pub fn with_ament(package_paths: &[PathBuf], extra: &[PathBuf]) -> FileRoots {
+        let ament: Vec<PathBuf> = std::env::var_os("AMENT_PREFIX_PATH")
+            .map(|v| std::env::split_paths(&v).map(|p| p.join("share")).collect())
+            .unwrap_or_default();
+        FileRoots::new(package_paths.iter().chain(&ament).chain(extra).cloned())
+    }
+
+    /// A running scene's roots: its package paths, AMENT_PREFIX_PATH and `extra`.
+    pub fn for_scene(scene: &crate::scene::Scene, extra: &[PathBuf]) -> FileRoots {
+        FileRoots::with_ament(&scene.package_paths, extra)
+    }
+
+    /// Whether `path` lies under a root. Decided on the path's words first (`..`
+    /// folded), so nothing outside is touched; then, for what exists, on its canonical
+    /// path (a link inside a root pointing out of it is refused); for what does not,
+    /// on its deepest existing folder.
+    pub fn admits(&self, path: &Path) -> bool {
+        let abs = match std::env::current_dir() {
+            Ok(cwd) if path.is_relative() => cwd.join(path),
+            _ => path.to_path_buf(),
+        };
+        let mut folded = PathBuf::new();
+        for c in abs.components() {
+            match c {
+                std::path::Component::ParentDir => {
+                    folded.pop();
+                }
+                std::path::Component::CurDir => {}
+                other => folded.push(other),
+            }
+        }
+        let under = |p: &Path| self.roots.iter().any(|r| p.starts_with(r));
+        if !under(&folded) {
+            return false;
+        }
+        let mut at = folded.as_path();
+        loop {
+            if let Ok(c) = at.canonicalize() {
+                return under(&c);
+            }
+            match at.parent() {
+                Some(p) => at = p,
+                None => return false,
+            }
+        }
+    }
 }
 
 /// Geometry of one collision element.
@@ -50,8 +124,15 @@ pub fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
     )
 }
 
-/// Finds a mesh file named in a URDF (see the module comment for the order).
-pub fn resolve_mesh_path(filename: &str, urdf_dir: &Path, package_paths: &[PathBuf]) -> Result<PathBuf, Vec<PathBuf>> {
+/// Finds a mesh file named in a URDF (see the module comment for the order); under
+/// `roots`, candidates outside them are neither tried nor named. `Err` lists what was
+/// tried (empty: every candidate lay outside the roots).
+pub fn resolve_mesh_path(
+    filename: &str,
+    urdf_dir: &Path,
+    package_paths: &[PathBuf],
+    roots: Option<&FileRoots>,
+) -> Result<PathBuf, Vec<PathBuf>> {
     let mut tried = Vec::new();
     let mut candidates = Vec::new();
     if let Some(rest) = filename.strip_prefix("file://") {
@@ -72,6 +153,9 @@ pub fn resolve_mesh_path(filename: &str, urdf_dir: &Path, package_paths: &[PathB
         candidates.push(urdf_dir.join(filename));
     }
     for c in candidates {
+        if roots.is_some_and(|r| !r.admits(&c)) {
+            continue;
+        }
         if c.is_file() {
             return Ok(c);
         }
@@ -84,7 +168,7 @@ pub fn resolve_mesh_path(filename: &str, urdf_dir: &Path, package_paths: &[PathB
 pub fn collision_shapes(path: &Path, package_paths: &[PathBuf]) -> Result<Vec<CollisionShape>, AssetError> {
     let file = path.display().to_string();
     let robot = parse_urdf(&read_urdf(path)?, &file)?;
-    shapes_of(&robot, &file, path.parent().unwrap_or(Path::new(".")), package_paths)
+    shapes_of(&robot, &file, path.parent().unwrap_or(Path::new(".")), package_paths, None)
 }
 
 fn read_urdf(path: &Path) -> Result<String, AssetError> {
@@ -102,6 +186,7 @@ fn shapes_of(
     file: &str,
     dir: &Path,
     package_paths: &[PathBuf],
+    roots: Option<&FileRoots>,
 ) -> Result<Vec<CollisionShape>, AssetError> {
     let file = file.to_string();
     let poses = link_poses(robot).map_err(|why| AssetError::Urdf { file: file.clone(), why })?;
@@ -137,13 +222,15 @@ fn shapes_of(
                 }),
                 urdf_rs::Geometry::Mesh { filename, scale } => {
                     let scale = scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]);
-                    let found =
-                        resolve_mesh_path(filename, dir, package_paths).map_err(|tried| AssetError::MeshNotFound {
-                            file: file.clone(),
-                            link: link.name.clone(),
-                            mesh: filename.clone(),
-                            tried: tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
-                        })?;
+                    let found = resolve_mesh_path(filename, dir, package_paths, roots).map_err(|tried| {
+                        let (file, link, mesh) = (file.clone(), link.name.clone(), filename.clone());
+                        if tried.is_empty() {
+                            AssetError::MeshOutsideRoots { file, link, mesh }
+                        } else {
+                            let tried = tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+                            AssetError::MeshNotFound { file, link, mesh, tried }
+                        }
+                    })?;
                     ShapeSource::Mesh { path: found, scale }
                 }
             };
@@ -275,14 +362,14 @@ fn finite_pose(file: &str, what: &str, xyz: [f64; 3], rpy: [f64; 3]) -> Result<I
 /// Reads a URDF into rigid groups and joints. Fixed joints merge links into one group
 /// (masses summed, centres of mass mass-weighted, inertias moved by the parallel-axis
 /// theorem); revolute, continuous and prismatic joints join groups. Floating, planar
-/// and spherical joints are refused with the joint named.
-pub fn load_robot(path: &Path, package_paths: &[PathBuf]) -> Result<RobotModel, AssetError> {
-    load_robot_text(
-        &read_urdf(path)?,
-        &path.display().to_string(),
-        path.parent().unwrap_or(Path::new(".")),
-        package_paths,
-    )
+/// and spherical joints are refused with the joint named. Under `roots` (a spawned
+/// URDF) the file and its meshes must lie under them.
+pub fn load_robot(path: &Path, package_paths: &[PathBuf], roots: Option<&FileRoots>) -> Result<RobotModel, AssetError> {
+    let file = path.display().to_string();
+    if roots.is_some_and(|r| !r.admits(path)) {
+        return Err(AssetError::Urdf { file, why: format!("refused: {OUTSIDE_ROOTS}") });
+    }
+    load_robot_text(&read_urdf(path)?, &file, path.parent().unwrap_or(Path::new(".")), package_paths, roots)
 }
 
 /// [`load_robot`] for URDF text (a spawn request's), named `file` in messages, its
@@ -292,6 +379,7 @@ pub fn load_robot_text(
     file: &str,
     dir: &Path,
     package_paths: &[PathBuf],
+    roots: Option<&FileRoots>,
 ) -> Result<RobotModel, AssetError> {
     use nalgebra::{Matrix3, Vector3};
     let robot = parse_urdf(text, file)?;
@@ -302,7 +390,7 @@ pub fn load_robot_text(
     for j in &robot.joints {
         finite_pose(&file, &format!("joint `{}`", j.name), j.origin.xyz.0, j.origin.rpy.0)?;
     }
-    let shapes = shapes_of(&robot, &file, dir, package_paths)?;
+    let shapes = shapes_of(&robot, &file, dir, package_paths, roots)?;
     let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let idx = |n: &str| names.iter().position(|&m| m == n);
     // Union-find over fixed joints; the group's top link is the one nearest the root.

@@ -72,6 +72,8 @@ pub struct BodySampling<'a> {
     pub(crate) params: &'a SamplingParams,
     /// What a shape's sampling may take.
     pub(crate) budget: Budget,
+    /// Where a spawned URDF may read files (`None`: a scene's bodies, anywhere).
+    pub(crate) roots: Option<&'a crate::assets::FileRoots>,
 }
 
 /// The rigid world and the bodies' boundary particles.
@@ -186,7 +188,8 @@ impl Coupling {
     ) -> Result<Coupling, String> {
         let mut c = Coupling::empty(scene);
         for b in &scene.bodies {
-            let how = BodySampling { package_paths: &scene.package_paths, kernel, rho0, offset, params, budget };
+            let how =
+                BodySampling { package_paths: &scene.package_paths, kernel, rho0, offset, params, budget, roots: None };
             c.add_body(b, &how, src)?;
         }
         Ok(c)
@@ -208,7 +211,7 @@ impl Coupling {
     }
 
     fn try_add_body(&mut self, b: &Body, how: &BodySampling, src: &mut BoundarySource) -> Result<(), String> {
-        let BodySampling { package_paths, kernel, rho0, offset, params, budget } = *how;
+        let BodySampling { package_paths, kernel, rho0, offset, params, budget, roots } = *how;
         let body_pose = crate::assets::pose(b.position, b.rpy);
         let first = self.bodies.len();
         let (groups, joints) = match &b.source {
@@ -224,12 +227,12 @@ impl Coupling {
                 Vec::new(),
             ),
             BodySource::Urdf { path, fixed_root } => {
-                let model = load_robot(path, package_paths).map_err(|e| e.to_string())?;
+                let model = load_robot(path, package_paths, roots).map_err(|e| e.to_string())?;
                 urdf_groups(b, &model, *fixed_root, &path.display().to_string(), body_pose)?
             }
             BodySource::UrdfText { text, label, fixed_root } => {
                 let dir = package_paths.first().map_or(std::path::Path::new("."), |p| p.as_path());
-                let model = load_robot_text(text, label, dir, package_paths).map_err(|e| e.to_string())?;
+                let model = load_robot_text(text, label, dir, package_paths, roots).map_err(|e| e.to_string())?;
                 urdf_groups(b, &model, *fixed_root, label, body_pose)?
             }
         };

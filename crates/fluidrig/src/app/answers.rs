@@ -1,8 +1,9 @@
 //! How the physics thread answers each [`Command`], between two steps.
 
-use super::command::{Command, ResetScope, Spawned, StepError, TransitionError};
-use super::{Physics, RunState};
+use super::command::{Command, Reply, ResetScope, Spawned, StepError, TransitionError, MAX_STEPS};
+use super::{Physics, RunState, Stepping};
 use crate::params::ParamValue;
+use fluidrig_sim::assets::FileRoots;
 use fluidrig_sim::entities::EditError;
 use fluidrig_sim::scene::{Body, Scene};
 use fluidrig_sim::sim::Simulation;
@@ -40,9 +41,7 @@ impl Physics {
             Command::Reset { scope, reply } => {
                 let _ = reply.send(self.reset(scope));
             }
-            Command::Step { steps, reply } => {
-                let _ = reply.send(self.step_paused(steps));
-            }
+            Command::Step { steps, reply } => self.start_stepping(steps, reply),
             Command::RunState { reply } => {
                 let _ = reply.send(self.state);
             }
@@ -70,7 +69,7 @@ impl Physics {
             body.name = (1..).map(|k| format!("{base}_{k}")).find(|n| !taken.contains(n)).unwrap_or(base);
         }
         let name = body.name.clone();
-        let displaced = self.sim.spawn(body)?;
+        let displaced = self.sim.spawn(body, Some(&self.roots))?;
         if displaced > 0 {
             eprintln!("fluidrig: spawned `{name}`; {displaced} fluid particles made way");
         }
@@ -82,12 +81,13 @@ impl Physics {
     /// Resets what `scope` covers: the state is rebuilt from the scene (keeping the
     /// spawned entities unless they are in scope too), or only time and entities change.
     pub fn reset(&mut self, scope: ResetScope) -> Result<(), String> {
+        self.interrupt_stepping("the simulation was reset");
         let keep_spawned = !scope.spawned;
         if scope.state {
             let mut sim = Simulation::within(&self.scene, true, self.config.budget()).map_err(|e| e.to_string())?;
             if keep_spawned {
                 for b in self.sim.spawned.clone() {
-                    sim.spawn(b).map_err(|e| e.to_string())?;
+                    sim.spawn(b, Some(&self.roots)).map_err(|e| e.to_string())?;
                 }
             }
             if !scope.time {
@@ -114,22 +114,51 @@ impl Physics {
         Ok(())
     }
 
-    /// `steps` steps while paused, then a frame.
-    fn step_paused(&mut self, steps: u64) -> Result<(), StepError> {
-        if self.state != RunState::Paused {
-            return Err(StepError::NotPaused(self.state));
-        }
-        if steps == 0 {
-            return Err(StepError::Zero);
-        }
-        for k in 0..steps {
-            if let Err(e) = self.step() {
-                self.publish();
-                return Err(StepError::Failed { step: k + 1, of: steps, cause: e.to_string() });
+    /// Starts `steps` steps while paused: they are taken one at a time between other
+    /// commands ([`Physics::advance_stepping`]), and the request is answered when the
+    /// last is done (or when something ends them early).
+    fn start_stepping(&mut self, steps: u64, reply: Reply<Result<(), StepError>>) {
+        let refused = if self.state != RunState::Paused {
+            Some(StepError::NotPaused(self.state))
+        } else if steps == 0 {
+            Some(StepError::Zero)
+        } else if steps > MAX_STEPS {
+            Some(StepError::TooMany(steps))
+        } else {
+            self.stepping.as_ref().map(|s| StepError::InProgress { done: s.done, of: s.of })
+        };
+        match refused {
+            Some(e) => {
+                let _ = reply.send(Err(e));
             }
+            None => self.stepping = Some(Stepping { done: 0, of: steps, reply }),
         }
-        self.publish();
-        Ok(())
+    }
+
+    /// One step of the request in progress; answers it after its last step or a
+    /// failure, with a frame.
+    pub(crate) fn advance_stepping(&mut self) {
+        let Some(mut s) = self.stepping.take() else { return };
+        if let Err(e) = self.step() {
+            self.publish();
+            let _ = s.reply.send(Err(StepError::Failed { step: s.done + 1, of: s.of, cause: e.to_string() }));
+            return;
+        }
+        s.done += 1;
+        if s.done == s.of {
+            self.publish();
+            let _ = s.reply.send(Ok(()));
+        } else {
+            self.stepping = Some(s);
+        }
+    }
+
+    /// Ends the step request in progress early, saying why.
+    pub(crate) fn interrupt_stepping(&mut self, why: &'static str) {
+        if let Some(s) = self.stepping.take() {
+            self.publish();
+            let _ = s.reply.send(Err(StepError::Interrupted { done: s.done, of: s.of, why }));
+        }
     }
 
     /// Play, pause or stop (stopping resets everything).
@@ -160,6 +189,7 @@ impl Physics {
             self.scene = scene;
             self.replace(sim);
         }
+        self.roots = FileRoots::for_scene(&self.scene, &c.spawn_roots);
         self.sim.budget = c.budget();
         self.config = c;
         self.restart_pacing();

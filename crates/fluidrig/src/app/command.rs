@@ -52,9 +52,21 @@ pub enum StepError {
     NotPaused(RunState),
     #[error("steps must be at least 1")]
     Zero,
+    #[error("at most {MAX_STEPS} steps a request (asked for {0}); for longer runs play the simulation")]
+    TooMany(u64),
+    #[error("a step request is in progress ({done} of {of} steps taken); wait for its answer")]
+    InProgress { done: u64, of: u64 },
+    #[error("stopped after {done} of {of} steps: {why}")]
+    Interrupted { done: u64, of: u64, why: &'static str },
     #[error("step {step} of {of} failed: {cause}")]
     Failed { step: u64, of: u64, cause: String },
 }
+
+/// The most steps one `step_simulation` request may ask for. The steps are taken one
+/// at a time between other commands, so a long request never holds the node up; the
+/// bound keeps one request from occupying the simulation for hours (at the default
+/// scene's 5 ms steps it is 500 s of simulated time).
+pub const MAX_STEPS: u64 = 100_000;
 
 /// Why the run state did not change.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -11,6 +11,7 @@ pub mod command;
 use crate::msgs::cloud::CloudLayout;
 use crate::params::Config;
 use command::Command;
+use fluidrig_sim::assets::FileRoots;
 use fluidrig_sim::scene::Scene;
 use fluidrig_sim::sim::{SimError, Simulation};
 use fluidrig_sim::snapshot::Snapshot;
@@ -105,6 +106,19 @@ pub struct Physics {
     pub(crate) republish_hz: Option<f64>,
     /// Where frames are recorded (`run --record`).
     pub(crate) recorder: Option<crate::record::Recorder>,
+    /// The `step_simulation` request being worked through, if any.
+    pub(crate) stepping: Option<Stepping>,
+    /// Where spawned URDFs may read files (the scene's package paths, AMENT_PREFIX_PATH,
+    /// the `spawn_roots` parameter).
+    pub(crate) roots: FileRoots,
+}
+
+/// A `step_simulation` request in progress: steps taken of those asked for, and where
+/// the answer goes.
+pub struct Stepping {
+    pub(crate) done: u64,
+    pub(crate) of: u64,
+    pub(crate) reply: command::Reply<Result<(), command::StepError>>,
 }
 
 impl Physics {
@@ -117,7 +131,9 @@ impl Physics {
         want_cloud: Arc<AtomicBool>,
     ) -> Physics {
         let t = sim.t;
+        let roots = FileRoots::for_scene(&scene, &config.spawn_roots);
         Physics {
+            roots,
             sim,
             scene,
             state,
@@ -134,6 +150,7 @@ impl Physics {
             offered: Arc::new(AtomicU64::new(0)),
             republish_hz: None,
             recorder: None,
+            stepping: None,
         }
     }
 
@@ -239,6 +256,7 @@ impl Physics {
     /// then closes the recording.
     pub fn run(mut self, commands: Receiver<Command>) {
         self.serve(commands);
+        self.interrupt_stepping("the node is shutting down");
         if let Some(r) = self.recorder.take() {
             match r.finish() {
                 Ok(summary) => eprintln!("fluidrig: {summary}"),
@@ -251,7 +269,8 @@ impl Physics {
         self.publish();
         let mut next_republish = Instant::now();
         loop {
-            let playing = self.state == RunState::Playing;
+            // A step request in progress keeps the loop turning, as play does.
+            let playing = self.state == RunState::Playing || self.stepping.is_some();
             // Paused: wait for a command, waking now and then to notice a closed queue
             // (and to offer the frame again for the throughput benchmark).
             let first = if playing {
@@ -285,6 +304,14 @@ impl Physics {
             }
             if self.quit {
                 return;
+            }
+            if self.stepping.is_some() {
+                if self.state == RunState::Paused {
+                    self.advance_stepping();
+                } else {
+                    self.interrupt_stepping("the simulation was played or stopped");
+                }
+                continue;
             }
             if self.state != RunState::Playing {
                 continue;

@@ -159,6 +159,7 @@ fn edit_error(e: EditError, not_found: u8) -> SimResult {
         EditError::BadName(_) => code::NAME_INVALID,
         EditError::Parse(_) => code::RESOURCE_PARSE_ERROR,
         EditError::MissingAssets(_) => code::MISSING_ASSETS,
+        EditError::NoResource(_) => code::NO_RESOURCE,
         EditError::BadPose(_) => code::INVALID_POSE,
         EditError::Failed(_) => code::OPERATION_FAILED,
     };

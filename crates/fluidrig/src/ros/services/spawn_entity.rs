@@ -58,9 +58,8 @@ fn spawn_body(req: &SpawnEntityRequest, world: &str) -> Result<Body, SimResult> 
                 format!("uri `{}`: fluidrig spawns .urdf files only", req.uri),
             ));
         }
-        if !path.is_file() {
-            return Err(SimResult::err(code::NO_RESOURCE, format!("uri `{}`: no such file", req.uri)));
-        }
+        // Whether the file exists is the physics thread's to say, and only under the
+        // spawn roots.
         BodySource::Urdf { path, fixed_root: false }
     } else {
         return Err(SimResult::err(code::NO_RESOURCE, "give the URDF in resource_string or a file in uri"));
