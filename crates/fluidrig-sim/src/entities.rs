@@ -10,7 +10,7 @@
 use crate::assets::{load_robot, load_robot_text, AssetError, FileRoots, OUTSIDE_ROOTS};
 use crate::bodies::{container_walls, sampling_params};
 use crate::coupling::{BodySampling, BodyState, Coupling};
-use crate::scene::{check_entity_name, Body, BodySource};
+use crate::scene::{check_entity_name, limits, Body, BodySource};
 use crate::sim::Simulation;
 use fluidrig_sph::kernel::CubicSpline;
 use nalgebra::Isometry3;
@@ -152,6 +152,7 @@ impl Simulation {
             params: &params,
             budget: self.budget,
             roots,
+            room: BodySampling::room(&self.scene),
         };
         let groups = coupling.add_body(&body, &how, &mut self.world.boundary_source).map_err(EditError::Failed)?;
         let moves = coupling.bodies.iter().map(|b| b.dynamic).collect();
@@ -205,6 +206,16 @@ impl Simulation {
                 "position [{:.4}, {:.4}, {:.4}] m must be finite and inside the tank ({:?} to {:?} m), \
                  velocities finite",
                 t.x, t.y, t.z, c.min, c.max
+            )));
+        }
+        let norm = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm(&linvel) > limits::SPEED || norm(&angvel) > limits::SPIN {
+            return Err(EditError::BadPose(format!(
+                "the twist must be at most {} m/s and {} rad/s, got {:.4e} m/s and {:.4e} rad/s",
+                limits::SPEED,
+                limits::SPIN,
+                norm(&linvel),
+                norm(&angvel)
             )));
         }
         let Some(cp) = self.coupling.as_mut() else { return Err(EditError::NotFound(name.to_string())) };

@@ -38,6 +38,15 @@ pub fn akinci_psi(points: &[Vec3], kernel: &CubicSpline, rho0: f32) -> Vec<f32> 
     }
     let (lo, hi) = points.iter().fold((points[0], points[0]), |(l, h), p| (l.inf(p), h.sup(p)));
     let h = kernel.support();
+    // A dense grid over the samples' box, unless the box is mostly empty space (a link
+    // placed far from the others): then cells are hashed, so that memory follows the
+    // samples (`fluidrig bench fuzz` found a URDF whose dense grid the allocator could
+    // not give). Both sum the same neighbours; the dense grid's order is kept where
+    // it fits, so no scene's result changes.
+    let cells: f64 = (0..3).map(|a| (((hi[a] - lo[a]) / h) as f64 + 3.0).max(1.0)).product();
+    if !(cells <= (64.0 * points.len() as f64).max(1e6)) {
+        return akinci_psi_sparse(points, kernel, rho0);
+    }
     let mut grid = Grid::new(lo - Vec3::repeat(h), hi + Vec3::repeat(h), h, 1);
     let keys: Vec<u32> = points.iter().map(|p| grid.cell_of(p)).collect();
     let mut order = Vec::new();
@@ -64,6 +73,40 @@ pub fn akinci_psi(points: &[Vec3], kernel: &CubicSpline, rho0: f32) -> Vec<f32> 
         psi[i as usize] = psi_sorted[k];
     }
     psi
+}
+
+/// [`akinci_psi`] with hashed cells of side h: memory proportional to the samples
+/// however far apart they lie.
+fn akinci_psi_sparse(points: &[Vec3], kernel: &CubicSpline, rho0: f32) -> Vec<f32> {
+    use std::collections::HashMap;
+    let h = kernel.support();
+    let cell = |p: &Vec3| [0, 1, 2].map(|a| (p[a] / h).floor() as i64);
+    let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (i, p) in points.iter().enumerate() {
+        cells.entry(cell(p)).or_default().push(i as u32);
+    }
+    let h2 = h * h;
+    points
+        .par_iter()
+        .map(|xk| {
+            let c = cell(xk);
+            let mut sum = 0.0f32;
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let key = [c[0].saturating_add(dx), c[1].saturating_add(dy), c[2].saturating_add(dz)];
+                        for &l in cells.get(&key).map_or(&[][..], |v| v.as_slice()) {
+                            let r2 = (xk - points[l as usize]).norm_squared();
+                            if r2 < h2 {
+                                sum += kernel.w(r2.sqrt());
+                            }
+                        }
+                    }
+                }
+            }
+            rho0 / sum
+        })
+        .collect()
 }
 
 /// Boundary particles in source order: the static container first, then each body's

@@ -215,6 +215,35 @@ enum BenchCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Fuzzing: generated scenes, URDFs, meshes and service requests through the real
+    /// path with small budgets; counts panics, broken invariants and hangs, writes each
+    /// failing case to `--out/fuzz/KIND/` (`--replay FILE` runs one again). Fails if any
+    /// case failed.
+    Fuzz {
+        /// What to generate (default: every kind).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        kinds: Vec<crate::fuzz::Kind>,
+        /// Cases per kind.
+        #[arg(long, default_value_t = 10_000)]
+        cases: u64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A case running longer than this many seconds is a hang (the run ends).
+        #[arg(long, default_value_t = 10.0)]
+        hang_s: f64,
+        /// Memory budget of each simulation built, MiB.
+        #[arg(long, default_value_t = 64.0)]
+        budget_mib: f64,
+        /// Runs one case written by an earlier run (.yaml, .urdf, .calls) and says what
+        /// became of it.
+        #[arg(long)]
+        replay: Option<PathBuf>,
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// The stress suite: heavy and light bodies, a shaken tank, a long rest, a step too
     /// large (table and JSON); fails if a case misbehaves.
     Stability {
@@ -431,6 +460,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             let pool = thread_pool(threads)?;
             pool.install(|| bench::stepping::stepping(&out, duration_factor))
+        }
+        Command::Bench {
+            which: BenchCommand::Fuzz { kinds, cases, seed, hang_s, budget_mib, replay, out, threads },
+        } => {
+            let pool = thread_pool(threads)?;
+            if !(hang_s.is_finite() && hang_s > 0.0 && budget_mib.is_finite() && budget_mib > 0.0) {
+                return Err(input_error("--hang-s and --budget-mib must be positive"));
+            }
+            pool.install(|| bench::fuzz::fuzz(&kinds, cases, seed, hang_s, budget_mib, replay.as_deref(), &out))
         }
         Command::Bench { which: BenchCommand::Stability { out, quick, method, threads } } => {
             let pool = thread_pool(threads)?;

@@ -4,13 +4,14 @@
 //! code in-process.
 //!
 //! Modules import only downwards: `cli -> {ros, bench, sample_tool} -> app -> record
-//! -> msgs`, with `params` (the node's parameters) under `app` and `ros`, and `error`
+//! -> msgs`, `bench -> fuzz -> {ros::services, app}`, with `params` (the node's parameters) under `app` and `ros`, and `error`
 //! (bad input) under all; `ros` also uses `record` (replay reads bags) and `msgs`.
 
 pub mod app;
 pub mod bench;
 pub mod cli;
 pub mod error;
+pub mod fuzz;
 pub mod msgs;
 pub mod params;
 pub mod plot;

@@ -10,6 +10,8 @@ use std::path::Path;
 pub enum MeshError {
     #[error("{file}: cannot read the mesh: {source}")]
     Read { file: String, source: std::io::Error },
+    #[error("{file}: malformed mesh: {why}")]
+    Malformed { file: String, why: String },
     #[error("{file}: the mesh has no triangles")]
     Empty { file: String },
     #[error("{file}: the mesh is degenerate: {why}")]
@@ -25,8 +27,14 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<(TriMesh, bool), MeshEr
     if !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
         return Err(MeshError::BadScale { file, scale });
     }
-    let scene =
-        mesh_loader::Loader::default().load(path).map_err(|source| MeshError::Read { file: file.clone(), source })?;
+    // mesh-loader 0.1.13 panics on some malformed files (a COLLADA index past its
+    // vertices, found by `fluidrig bench fuzz`): such a file is refused like any other
+    // bad mesh, and the node goes on.
+    let loaded = std::panic::catch_unwind(|| mesh_loader::Loader::default().load(path)).map_err(|p| {
+        let why = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned());
+        MeshError::Malformed { file: file.clone(), why: why.unwrap_or_else(|| "the mesh reader failed".into()) }
+    })?;
+    let scene = loaded.map_err(|source| MeshError::Read { file: file.clone(), source })?;
     let mut raw_v = Vec::new();
     let mut raw_t = Vec::new();
     for m in &scene.meshes {

@@ -74,6 +74,19 @@ pub struct BodySampling<'a> {
     pub(crate) budget: Budget,
     /// Where a spawned URDF may read files (`None`: a scene's bodies, anywhere).
     pub(crate) roots: Option<&'a crate::assets::FileRoots>,
+    /// The box a body's surface must lie in at its start: the tank grown by its own
+    /// size on every side ([`BodySampling::room`]).
+    pub(crate) room: [[f64; 3]; 2],
+}
+
+impl BodySampling<'_> {
+    /// The tank of `scene` grown by its size on every side: a link placed beyond it
+    /// (a URDF joint 1e9 m long) is refused rather than simulated.
+    pub fn room(scene: &crate::scene::Scene) -> [[f64; 3]; 2] {
+        let c = &scene.container;
+        let size: [f64; 3] = std::array::from_fn(|a| c.max[a] - c.min[a]);
+        [std::array::from_fn(|a| c.min[a] - size[a]), std::array::from_fn(|a| c.max[a] + size[a])]
+    }
 }
 
 /// The rigid world and the bodies' boundary particles.
@@ -188,8 +201,16 @@ impl Coupling {
     ) -> Result<Coupling, String> {
         let mut c = Coupling::empty(scene);
         for b in &scene.bodies {
-            let how =
-                BodySampling { package_paths: &scene.package_paths, kernel, rho0, offset, params, budget, roots: None };
+            let how = BodySampling {
+                package_paths: &scene.package_paths,
+                kernel,
+                rho0,
+                offset,
+                params,
+                budget,
+                roots: None,
+                room: BodySampling::room(scene),
+            };
             c.add_body(b, &how, src)?;
         }
         Ok(c)
@@ -211,7 +232,7 @@ impl Coupling {
     }
 
     fn try_add_body(&mut self, b: &Body, how: &BodySampling, src: &mut BoundarySource) -> Result<(), String> {
-        let BodySampling { package_paths, kernel, rho0, offset, params, budget, roots } = *how;
+        let BodySampling { package_paths, kernel, rho0, offset, params, budget, roots, room } = *how;
         let body_pose = crate::assets::pose(b.position, b.rpy);
         let first = self.bodies.len();
         let (groups, joints) = match &b.source {
@@ -275,6 +296,17 @@ impl Coupling {
                 return Err(format!(
                     "body `{}` is too thin for its boundary particles: they sit {offset:.4} m inside its surface",
                     g.name
+                ));
+            }
+            if let Some(p) = local
+                .iter()
+                .map(|p| g.pose.transform_point(&nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64)))
+                .find(|p| !(0..3).all(|a| p[a] >= room[0][a] && p[a] <= room[1][a]))
+            {
+                return Err(format!(
+                    "body `{}` reaches [{:.4e}, {:.4e}, {:.4e}] m, beyond the tank by more than its size \
+                     ({:?} to {:?} m): is a joint origin or collision origin mistyped?",
+                    g.name, p.x, p.y, p.z, room[0], room[1]
                 ));
             }
             let pose = to_pose(&g.pose);

@@ -7,6 +7,27 @@
 pub mod raw;
 mod validate;
 
+/// Physical ranges of the numbers a scene or a request gives, beyond finiteness (issue
+/// 22). Generous: they refuse what no run of this simulator can mean, not what is
+/// merely unusual.
+pub mod limits {
+    /// |gravity|, m/s^2: 100 g.
+    pub const GRAVITY: f64 = 1000.0;
+    /// Speed of fluid or a body, m/s: far past any flow an SPH step here resolves
+    /// (WCSPH's speed of sound is 10x the flow's; beyond 1 km/s the water would be
+    /// shock physics).
+    pub const SPEED: f64 = 1000.0;
+    /// A body's spin, rad/s (about 95,000 rpm).
+    pub const SPIN: f64 = 1.0e4;
+    /// A scene's duration, s (11.6 days of simulated time).
+    pub const DURATION: f64 = 1.0e6;
+    /// A settling run before t = 0, s: it damps the lattice start, which takes well
+    /// under a second; longer is a run of its own.
+    pub const SETTLE: f64 = 10.0;
+    /// A probe's sampling rate, Hz.
+    pub const RATE: f64 = 1.0e6;
+}
+
 pub use fluidrig_sph::sampling::level_set::Primitive;
 pub use fluidrig_sph::sampling::Relaxation;
 use fluidrig_sph::time::{Cfl, Stepper};

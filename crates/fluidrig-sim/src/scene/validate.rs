@@ -7,8 +7,8 @@ use super::raw::{
     RawSolver, RawTimeStepping, SoundSpeed,
 };
 use super::{
-    check_entity_name, Body, BodySource, BoundarySampling, Container, FluidBlock, Method, Primitive, Probe, ProbeKind,
-    Relaxation, Scene, SceneError, Settle, Solver,
+    check_entity_name, limits, Body, BodySource, BoundarySampling, Container, FluidBlock, Method, Primitive, Probe,
+    ProbeKind, Relaxation, Scene, SceneError, Settle, Solver,
 };
 use fluidrig_sph::time::{Cfl, Stepper};
 use fluidrig_sph::DfsphParams;
@@ -41,6 +41,25 @@ impl Checker<'_> {
             Ok(x)
         } else {
             Err(self.err(field, format!("must be positive, got {x}")))
+        }
+    }
+    /// Finite, with a length of at most `limit` (`unit` and `why` for the message).
+    fn bounded3(&self, field: &str, v: [f64; 3], limit: f64, unit: &str, why: &str) -> Result<[f64; 3], SceneError> {
+        self.finite3(field, v)?;
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n <= limit {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be at most {limit} {unit} long ({why}), got {n:.4e}")))
+        }
+    }
+    /// Positive and at most `limit`.
+    fn positive_at_most(&self, field: &str, x: f64, limit: f64, why: &str) -> Result<f64, SceneError> {
+        self.positive(field, x)?;
+        if x <= limit {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must be at most {limit} ({why}), got {x:.4e}")))
         }
     }
     fn non_negative(&self, field: &str, x: f64) -> Result<f64, SceneError> {
@@ -91,7 +110,7 @@ impl Checker<'_> {
 /// Checks `raw` (read from `file`) section by section.
 pub(super) fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<Scene, SceneError> {
     let c = Checker { file };
-    let gravity = c.finite3("gravity_m_s2", raw.gravity_m_s2)?;
+    let gravity = c.bounded3("gravity_m_s2", raw.gravity_m_s2, limits::GRAVITY, "m/s^2", "100 g")?;
     let (mut solver, sound_factor) = c.solver(&raw.solver)?;
     let (container, size) = c.container(&raw.container, solver.particle_radius)?;
     let tol = 1e-9 * (1.0 + size.iter().fold(0.0f64, |m, x| m.max(x.abs())));
@@ -99,7 +118,7 @@ pub(super) fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<
     solver.speed_of_sound =
         c.speed_of_sound(raw.solver.speed_of_sound_m_s, sound_factor, gravity, &container, &fluid_blocks)?;
     let time_stepping = c.time_stepping(&raw.time_stepping, &solver.method)?;
-    let duration = c.positive("duration_s", raw.duration_s)?;
+    let duration = c.positive_at_most("duration_s", raw.duration_s, limits::DURATION, "s of simulated time")?;
     let probes = c.probes(&raw.probes, &raw.bodies, &container, tol)?;
     let settle = raw.settle.as_ref().map(|st| c.settle(st)).transpose()?;
     let boundary_sampling = c.boundary_sampling(&raw.boundary_sampling)?;
@@ -284,7 +303,8 @@ impl Checker<'_> {
             let f = format!("fluid_blocks[{i}]");
             let min = self.finite3(&format!("{f}.min_m"), b.min_m)?;
             let max = self.finite3(&format!("{f}.max_m"), b.max_m)?;
-            let velocity = self.finite3(&format!("{f}.velocity_m_s"), b.velocity_m_s)?;
+            let velocity =
+                self.bounded3(&format!("{f}.velocity_m_s"), b.velocity_m_s, limits::SPEED, "m/s", "a speed")?;
             for a in 0..3 {
                 if max[a] <= min[a] {
                     return Err(self.err(
@@ -370,7 +390,8 @@ impl Checker<'_> {
         for (i, p) in raw.iter().enumerate() {
             let f = format!("probes[{i}]");
             let (name, rate) = p.name_rate();
-            let rate_hz = self.positive(&format!("{f}.rate_hz"), rate)?;
+            let rate_hz =
+                self.positive_at_most(&format!("{f}.rate_hz"), rate, limits::RATE, "samples per simulated second")?;
             let inside = |field: &str, v: &[f64], axes: &[usize]| -> Result<(), SceneError> {
                 for (k, &a) in axes.iter().enumerate() {
                     let x = self.finite(&format!("{f}.{field}[{k}]"), v[k])?;
@@ -422,8 +443,18 @@ impl Checker<'_> {
 
     fn settle(&self, st: &RawSettle) -> Result<Settle, SceneError> {
         Ok(Settle {
-            duration: self.positive("settle.duration_s", st.duration_s)?,
-            damping_time: self.positive("settle.damping_time_s", st.damping_time_s)?,
+            duration: self.positive_at_most(
+                "settle.duration_s",
+                st.duration_s,
+                limits::SETTLE,
+                "settling takes under a second",
+            )?,
+            damping_time: self.positive_at_most(
+                "settle.damping_time_s",
+                st.damping_time_s,
+                limits::SETTLE,
+                "a time of the settling run",
+            )?,
         })
     }
 
@@ -481,8 +512,20 @@ impl Checker<'_> {
                 position,
                 rpy: self.finite3(&format!("{f}.rpy_rad"), b.rpy_rad)?,
                 dynamic: b.dynamic,
-                linear_velocity: self.finite3(&format!("{f}.linear_velocity_m_s"), b.linear_velocity_m_s)?,
-                angular_velocity: self.finite3(&format!("{f}.angular_velocity_rad_s"), b.angular_velocity_rad_s)?,
+                linear_velocity: self.bounded3(
+                    &format!("{f}.linear_velocity_m_s"),
+                    b.linear_velocity_m_s,
+                    limits::SPEED,
+                    "m/s",
+                    "a speed",
+                )?,
+                angular_velocity: self.bounded3(
+                    &format!("{f}.angular_velocity_rad_s"),
+                    b.angular_velocity_rad_s,
+                    limits::SPIN,
+                    "rad/s",
+                    "a spin",
+                )?,
             });
         }
         Ok(bodies)

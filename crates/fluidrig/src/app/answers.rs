@@ -57,6 +57,9 @@ impl Physics {
             Command::SetParameter { name, value, reply } => {
                 let _ = reply.send(self.set_parameter(&name, &value));
             }
+            Command::FluidCount { reply } => {
+                let _ = reply.send((self.sim.world.fluid.len(), self.sim.world.escaped));
+            }
             Command::Quit => self.quit = true,
         }
     }

@@ -123,6 +123,11 @@ pub enum Command {
         paused: bool,
         reply: Reply<(RunState, RunState)>,
     },
+    /// How many fluid particles the simulation holds, and how many have left its
+    /// domain so far (the fuzzer's check that nothing is lost).
+    FluidCount {
+        reply: Reply<(usize, u64)>,
+    },
     /// A node parameter changed (already checked by the parameter validator).
     SetParameter {
         name: String,

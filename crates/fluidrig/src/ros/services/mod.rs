@@ -145,6 +145,101 @@ where
         .await
 }
 
+/// A request to one of the node's services, decoded from the CDR bytes a client sends
+/// (the fuzzer drives the services this way; the servers get them typed from
+/// ros2-client).
+#[derive(Debug, Clone)]
+pub(crate) enum Call {
+    Features,
+    Spawn(SpawnEntityRequest),
+    Delete(EntityRequest),
+    Entities(GetEntitiesRequest),
+    GetState(EntityRequest),
+    SetState(SetEntityStateRequest),
+    ResetSim(ResetSimulationRequest),
+    Step(StepSimulationRequest),
+    GetSim,
+    SetSim(SetSimulationStateRequest),
+    Reset,
+    Pause(SetBoolRequest),
+}
+
+/// The services' names, as [`Call::decode`] takes them.
+pub(crate) const SERVICES: [&str; 12] = [
+    "get_simulator_features",
+    "spawn_entity",
+    "delete_entity",
+    "get_entities",
+    "get_entity_state",
+    "set_entity_state",
+    "reset_simulation",
+    "step_simulation",
+    "get_simulation_state",
+    "set_simulation_state",
+    "reset",
+    "pause",
+];
+
+impl Call {
+    /// Decodes a request to `service` as RustDDS does: a 4-byte encapsulation header
+    /// (CDR little or big endian), then the body.
+    pub(crate) fn decode(service: &str, bytes: &[u8]) -> Result<Call, String> {
+        use ros2_client::dds::rustdds::no_key::DeserializerAdapter;
+        use ros2_client::dds::rustdds::{CDRDeserializerAdapter, RepresentationIdentifier};
+        fn de<M: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<M, String> {
+            let (head, body) = bytes.split_at_checked(4).ok_or("shorter than the encapsulation header")?;
+            let enc = RepresentationIdentifier::from_bytes(&head[..2]).map_err(|e| e.to_string())?;
+            if !<CDRDeserializerAdapter<M> as DeserializerAdapter<M>>::supported_encodings().contains(&enc) {
+                return Err(format!("unsupported encapsulation {head:02x?}"));
+            }
+            CDRDeserializerAdapter::<M>::from_bytes(body, enc).map_err(|e| e.to_string())
+        }
+        Ok(match service {
+            "get_simulator_features" => Call::Features,
+            "spawn_entity" => Call::Spawn(de(bytes)?),
+            "delete_entity" => Call::Delete(de(bytes)?),
+            "get_entities" => Call::Entities(de(bytes)?),
+            "get_entity_state" => Call::GetState(de(bytes)?),
+            "set_entity_state" => Call::SetState(de(bytes)?),
+            "reset_simulation" => Call::ResetSim(de(bytes)?),
+            "step_simulation" => Call::Step(de(bytes)?),
+            "get_simulation_state" => Call::GetSim,
+            "set_simulation_state" => Call::SetSim(de(bytes)?),
+            "reset" => Call::Reset,
+            "pause" => Call::Pause(de(bytes)?),
+            other => return Err(format!("no service `{other}`")),
+        })
+    }
+
+    /// Answers the call as the node's server would; the response's result (std_srvs
+    /// answers as OK, or OPERATION_FAILED for a refused pause).
+    pub(crate) async fn answer(self, s: &Services) -> SimResult {
+        match self {
+            Call::Features => {
+                get_simulator_features::answer();
+                SimResult::ok()
+            }
+            Call::Spawn(r) => spawn_entity::answer(s, r).await.result,
+            Call::Delete(r) => delete_entity::answer(s, r).await.result,
+            Call::Entities(r) => get_entities::answer(s, r).await.result,
+            Call::GetState(r) => get_entity_state::answer(s, r).await.result,
+            Call::SetState(r) => set_entity_state::answer(s, r).await.result,
+            Call::ResetSim(r) => reset_simulation::answer(s, r).await.result,
+            Call::Step(r) => step_simulation::answer(s, r).await.result,
+            Call::GetSim => get_simulation_state::answer(s).await.result,
+            Call::SetSim(r) => set_simulation_state::answer(s, r).await.result,
+            Call::Reset => {
+                reset::answer(s).await;
+                SimResult::ok()
+            }
+            Call::Pause(r) => match pause::answer(s, r).await {
+                SetBoolResponse { success: true, .. } => SimResult::ok(),
+                SetBoolResponse { message, .. } => SimResult::err(code::OPERATION_FAILED, message),
+            },
+        }
+    }
+}
+
 /// A command the physics thread did not answer (busy, or stopped).
 fn unanswered(u: Unanswered) -> SimResult {
     SimResult::err(code::OPERATION_FAILED, u.to_string())

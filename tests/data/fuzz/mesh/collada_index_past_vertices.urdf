@@ -1,0 +1,1 @@
+<robot name="m"><link name="base"><inertial><mass value="0.05"/><inertia ixx="1e-5" iyy="1e-5" izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry><mesh filename="collada_index_past_vertices.dae" scale="1 1 1"/></geometry></collision></link></robot>
