@@ -230,6 +230,21 @@ fn node_recording_and_replay_reach_rclpy() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Issue 22: the disk fills while the node records (a 600 KiB tmpfs): the node logs it
+/// once, says it in get_simulation_state, goes on publishing and answering, and the bag
+/// (reindexed off the full disk) reads whole up to its last closed chunk.
+#[test]
+fn a_full_disk_stops_the_recording_not_the_node() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let venv = ros_venv();
+    let dir = temp_dir("record-full");
+    let args = [venv.into_os_string(), dir.join("work").into(), fluid_count().to_string().into()];
+    let (ok, log) = ros_script_in_netns("disk_full_test.sh", &args);
+    println!("{log}");
+    assert!(ok && log.contains("disk_full_test.sh: all checks passed"), "the disk-full test failed:\n{log}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_recording_and_replay_input_is_refused_with_a_reason() {
     let dir = temp_dir("record-bad");

@@ -484,7 +484,16 @@ impl Checker<'_> {
                     ))
                 }
             },
-            iterations: b.iterations,
+            // The paper relaxes for some tens of iterations (30 here); past a few hundred
+            // nothing moves, and each one costs a pass over every sample.
+            iterations: if b.iterations <= 1000 {
+                b.iterations
+            } else {
+                return Err(self.err(
+                    "boundary_sampling.iterations",
+                    format!("must be at most 1000 relaxation iterations, got {}", b.iterations),
+                ));
+            },
             f: self.in_range("boundary_sampling.f", b.f, 0.0, 100.0, "the distance coefficient of Algorithm 2")?,
         })
     }

@@ -43,7 +43,7 @@ impl Physics {
             }
             Command::Step { steps, reply } => self.start_stepping(steps, reply),
             Command::RunState { reply } => {
-                let _ = reply.send(self.state);
+                let _ = reply.send((self.state, self.recording_error.clone()));
             }
             Command::SetRunState { to, reply } => {
                 let _ = reply.send(self.transition(to));

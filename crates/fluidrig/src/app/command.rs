@@ -111,8 +111,9 @@ pub enum Command {
         steps: u64,
         reply: Reply<Result<(), StepError>>,
     },
+    /// The run state, and what stopped the recording if something did.
     RunState {
-        reply: Reply<RunState>,
+        reply: Reply<(RunState, Option<String>)>,
     },
     SetRunState {
         to: RunState,

@@ -106,6 +106,9 @@ pub struct Physics {
     pub(crate) republish_hz: Option<f64>,
     /// Where frames are recorded (`run --record`).
     pub(crate) recorder: Option<crate::record::Recorder>,
+    /// Why the recording stopped (a full disk), if it did: logged once, and said by
+    /// `get_simulation_state` from then on.
+    pub(crate) recording_error: Option<String>,
     /// The `step_simulation` request being worked through, if any.
     pub(crate) stepping: Option<Stepping>,
     /// Where spawned URDFs may read files (the scene's package paths, AMENT_PREFIX_PATH,
@@ -150,6 +153,7 @@ impl Physics {
             offered: Arc::new(AtomicU64::new(0)),
             republish_hz: None,
             recorder: None,
+            recording_error: None,
             stepping: None,
         }
     }
@@ -237,9 +241,13 @@ impl Physics {
         };
         // Every frame is recorded, whether or not the ROS side keeps up.
         if self.recorder.as_ref().is_some_and(|r| !r.record(&frame.snapshot, &frame.layout, frame.bodies_changed)) {
-            if let Some(Err(e)) = self.recorder.take().map(|r| r.finish()) {
-                eprintln!("fluidrig: error: recording stopped, the node goes on: {e}");
-            }
+            let why = match self.recorder.take().map(|r| r.finish()) {
+                Some(Err(e)) => e.to_string(),
+                _ => "the recorder stopped".to_string(),
+            };
+            let said = format!("recording stopped at t = {:.3} s, the simulation goes on: {why}", self.sim.t);
+            eprintln!("fluidrig: error: {said}");
+            self.recording_error = Some(said);
         }
         self.offered.fetch_add(1, Ordering::Relaxed);
         match self.frames.try_send(frame) {

@@ -54,8 +54,20 @@ pub enum BagError {
     Input(String),
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: MCAP: {source}")]
+    #[error("{path}: MCAP: {}", with_causes(.source))]
     Mcap { path: PathBuf, source: mcap::McapError },
+}
+
+/// An error and what caused it (mcap's I/O error says only "I/O error from writing";
+/// its cause says "No space left on device").
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut at = e.source();
+    while let Some(c) = at {
+        s += &format!(": {c}");
+        at = c.source();
+    }
+    s
 }
 
 /// What a finished (or interrupted) recording holds.

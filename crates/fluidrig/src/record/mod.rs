@@ -199,8 +199,8 @@ fn write_frames(mut w: BagWriter, rx: Receiver<Entry>) -> Result<(u64, BagStats)
     match result {
         Ok(()) => Ok((frames, w.finish()?)),
         Err(e) => {
-            eprintln!("fluidrig: recording to {} stopped: {e}", w.dir().display());
-            // Keep what was written readable.
+            // What was written stays readable up to its last closed chunk (the caller
+            // says what happened, once).
             let _ = w.finish();
             Err(e)
         }

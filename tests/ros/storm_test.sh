@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Issue 22: the node under a storm of service calls from 8 rclpy clients (and a
+# subscriber joining and leaving), tests/ros/faults_client.py storm; then SIGINT must
+# still end it cleanly. Runs inside tests/ros/in_netns.sh.
+#   tests/ros/storm_test.sh FLUIDRIG VENV SCENE CLIENTS CALLS [MINUTES]
+set -euo pipefail
+BIN=$1 VENV=$2 SCENE=$3 CLIENTS=$4 CALLS=$5 MINUTES=${6:-}
+cd "$(dirname "$0")/../.."
+# shellcheck disable=SC1091
+source "$VENV/env.sh"
+PY="$VENV/bin/python"
+export FLUIDRIG_LOOPBACK_ONLY=1
+LOG=$(mktemp -d)
+"$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
+N=$!
+rc=0
+"$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} || rc=$?
+kill -INT "$N"
+nrc=0; wait "$N" || nrc=$?
+echo "--- node log (last lines) ---"; tail -20 "$LOG/node.log"
+[ "$rc" = 0 ] || { echo "storm_test.sh: the storm client failed ($rc)"; exit 1; }
+[ "$nrc" = 0 ] || { echo "storm_test.sh: the node exited $nrc after SIGINT"; exit 1; }
+grep -q "shutting down (signal)" "$LOG/node.log" || { echo "storm_test.sh: no clean shutdown"; exit 1; }
+echo "storm_test.sh: all checks passed"
