@@ -5,8 +5,8 @@
         get_simulation_state every 0.25 s; writes what it saw to OUT.json (the disk-full
         test reads it: the node goes on publishing and answering after its recording
         stopped, and says so in get_simulation_state's error_message).
-    faults_client.py storm CLIENTS CALLS [--pid PID] [--minutes M] [--out OUT.json]
-        CLIENTS rclpy nodes, each on its own thread, send CALLS mixed service calls in
+    faults_client.py storm CLIENTS CALLS [--pid PID] [--minutes M] [--spawn-at X,Y,Z] [--cube S] [--out OUT.json]
+        CLIENTS rclpy nodes, each in a process of its own, send CALLS mixed service calls in
         all (spawn and delete above the water, set and get state, get entities, step,
         reset, bad spawns: a NaN origin, a 1e7 m box, broken URDF, a step of 10^12), while
         a subscriber joins and leaves the cloud over and over. Checks that every call is
@@ -20,7 +20,9 @@ import argparse
 import json
 import os
 import random
-import statistics
+import subprocess
+import sys
+import tempfile
 import threading
 import time
 
@@ -63,7 +65,7 @@ def rss_kib(pid):
         return None
 
 
-def call(cli, req, timeout=60.0):
+def call(cli, req, timeout=30.0):
     fut = cli.call_async(req)
     end = time.monotonic() + timeout
     while not fut.done():
@@ -104,173 +106,178 @@ def watch(a):
     rclpy.shutdown()
 
 
-class Storm:
-    def __init__(self, a):
-        self.a = a
-        self.lock = threading.Lock()
-        self.widths = []          # (wall time, cloud width)
-        self.codes = []           # (service, kind, code, seconds)
-        self.wrong = []           # what was answered wrongly
-        self.unanswered = []
-        self.spawn_s = []
+def storm_client(a):
+    """One storm client (a process of its own): CALLS mixed calls, what came back to OUT."""
+    rclpy.init()
+    k = a.k
+    node = Node(f"storm_{k}")
+    srv = lambda t, n: node.create_client(t, f"/fluidrig/{n}")
+    cl = {n: srv(t, n) for n, t in [("spawn_entity", SpawnEntity), ("delete_entity", DeleteEntity),
+                                    ("get_entities", GetEntities), ("get_entity_state", GetEntityState),
+                                    ("set_entity_state", SetEntityState), ("step_simulation", StepSimulation),
+                                    ("reset_simulation", ResetSimulation)]}
+    for c in cl.values():
+        c.wait_for_service(timeout_sec=30.0)
+    rng = random.Random(k)
+    mine, codes, wrong, unanswered = [], [], [], []
+    for i in range(a.calls):
+        kind = rng.choice(["spawn", "spawn", "delete", "set", "get", "entities", "step", "bad_nan", "bad_big",
+                           "bad_text", "bad_steps", "bad_pose", "reset_spawned"])
+        if kind == "spawn":
+            # Above the water (ros_test_tank's column ends at z = 0.2): nothing makes way.
+            req = SpawnEntity.Request(name=f"s{k}_{i}", resource_string=CUBE.format(origin="", s=a.cube))
+            x, y, z = a.spawn_at
+            req.initial_pose.pose.position.x = x + 0.03 * (k % 4)
+            req.initial_pose.pose.position.y = y + 0.05 * ((k // 4) % 2)
+            req.initial_pose.pose.position.z = z + 0.001 * (i % 50)
+            svc, want = "spawn_entity", {OK}
+        elif kind == "delete":
+            name = mine.pop() if mine and rng.random() < 0.7 else f"nobody_{k}_{i}"
+            req, svc, want = DeleteEntity.Request(entity=name), "delete_entity", {OK, NOT_FOUND}
+        elif kind == "set":
+            req = SetEntityState.Request(entity=rng.choice(["box", "ghost"]))
+            req.state.pose.position.x, req.state.pose.position.y, req.state.pose.position.z = 0.2, 0.08, 0.3
+            svc, want = "set_entity_state", {OK, NOT_FOUND}
+        elif kind == "get":
+            req = GetEntityState.Request(entity=rng.choice(["box", "pillar", "ghost"]))
+            svc, want = "get_entity_state", {OK, NOT_FOUND}
+        elif kind == "entities":
+            req, svc, want = GetEntities.Request(), "get_entities", {OK}
+        elif kind == "step":
+            req, svc, want = StepSimulation.Request(steps=rng.randint(1, 3)), "step_simulation", {INCORRECT_STATE, OK}
+        elif kind == "bad_nan":
+            req = SpawnEntity.Request(name=f"nan_{k}_{i}", resource_string=CUBE.format(origin='<origin xyz="nan 0 0"/>', s=a.cube))
+            req.initial_pose.pose.position.z = 0.3
+            svc, want = "spawn_entity", {106}
+        elif kind == "bad_big":
+            req = SpawnEntity.Request(name=f"big_{k}_{i}", resource_string=CUBE.format(origin="", s="1e7"))
+            req.initial_pose.pose.position.z = 0.3
+            svc, want = "spawn_entity", {FAILED}
+        elif kind == "bad_text":
+            req = SpawnEntity.Request(name=f"t_{k}_{i}", resource_string="<robot name='x'><link")
+            svc, want = "spawn_entity", {106}
+        elif kind == "bad_pose":
+            req = SetEntityState.Request(entity="box")
+            req.state.pose.position.x = float("nan")
+            svc, want = "set_entity_state", {101}
+        elif kind == "bad_steps":
+            req, svc, want = StepSimulation.Request(steps=10 ** 12), "step_simulation", {INCORRECT_STATE, FAILED}
+        else:
+            req = ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_SPAWNED)
+            svc, want = "reset_simulation", {OK}
+        t0 = time.monotonic()
+        fut = cl[svc].call_async(req)
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=30.0)
+        dt = time.monotonic() - t0
+        if not fut.done():
+            unanswered.append((svc, kind))
+            continue
+        r = fut.result()
+        code = r.result.result
+        codes.append((svc, kind, code, dt))
+        if code not in GENERAL | OWN.get(svc, set()) or code not in want:
+            wrong.append((svc, kind, code, r.result.error_message))
+        if kind == "spawn" and code == OK:
+            mine.append(r.entity_name)
+    with open(a.out, "w") as f:
+        json.dump({"codes": codes, "wrong": wrong, "unanswered": unanswered}, f)
+    node.destroy_node()
+    rclpy.shutdown()
 
-    def client(self, k, calls, ex):
-        node = Node(f"storm_{k}")
-        ex.add_node(node)
-        srv = lambda t, n: node.create_client(t, f"/fluidrig/{n}")
-        cl = {n: srv(t, n) for n, t in [("spawn_entity", SpawnEntity), ("delete_entity", DeleteEntity),
-                                        ("get_entities", GetEntities), ("get_entity_state", GetEntityState),
-                                        ("set_entity_state", SetEntityState), ("step_simulation", StepSimulation),
-                                        ("reset_simulation", ResetSimulation)]}
-        for c in cl.values():
-            c.wait_for_service(timeout_sec=30.0)
-        rng = random.Random(k)
-        mine = []
-        for i in range(calls):
-            kind = rng.choice(["spawn", "spawn", "delete", "set", "get", "entities", "step", "bad_nan", "bad_big",
-                               "bad_text", "bad_steps", "bad_pose", "reset_spawned"])
-            name, req, want = None, None, None
-            if kind == "spawn":
-                # Above the water (ros_test_tank's fills z < 0.1): nothing made way.
-                name = f"s{k}_{i}"
-                req = SpawnEntity.Request(name=name, resource_string=CUBE.format(origin="", s=0.03))
-                req.initial_pose.pose.position.x = 0.03 + 0.03 * (k % 4)
-                req.initial_pose.pose.position.y = 0.05 + 0.05 * (k // 4)
-                req.initial_pose.pose.position.z = 0.25 + 0.001 * (i % 50)
-                svc, want = "spawn_entity", {OK}
-            elif kind == "delete":
-                name = mine.pop() if mine and rng.random() < 0.7 else f"nobody_{k}_{i}"
-                req, svc = DeleteEntity.Request(entity=name), "delete_entity"
-                want = {OK, NOT_FOUND}
-            elif kind == "set":
-                req = SetEntityState.Request(entity=rng.choice(["box", "ghost"]))
-                req.state.pose.position.x, req.state.pose.position.y, req.state.pose.position.z = 0.2, 0.08, 0.3
-                svc, want = "set_entity_state", {OK, NOT_FOUND}
-            elif kind == "get":
-                req, svc, want = GetEntityState.Request(entity=rng.choice(["box", "pillar", "ghost"])), "get_entity_state", {OK, NOT_FOUND}
-            elif kind == "entities":
-                req, svc, want = GetEntities.Request(), "get_entities", {OK}
-            elif kind == "step":
-                req, svc, want = StepSimulation.Request(steps=rng.randint(1, 3)), "step_simulation", {INCORRECT_STATE, OK}
-            elif kind == "bad_nan":
-                req = SpawnEntity.Request(name=f"nan_{k}_{i}", resource_string=CUBE.format(origin='<origin xyz="nan 0 0"/>', s=0.03))
-                req.initial_pose.pose.position.z = 0.3
-                svc, want = "spawn_entity", {106}
-            elif kind == "bad_big":
-                req = SpawnEntity.Request(name=f"big_{k}_{i}", resource_string=CUBE.format(origin="", s="1e7"))
-                req.initial_pose.pose.position.z = 0.3
-                svc, want = "spawn_entity", {FAILED}
-            elif kind == "bad_text":
-                req = SpawnEntity.Request(name=f"t_{k}_{i}", resource_string="<robot name='x'><link")
-                svc, want = "spawn_entity", {106}
-            elif kind == "bad_pose":
-                req = SetEntityState.Request(entity="box")
-                req.state.pose.position.x = float("nan")
-                svc, want = "set_entity_state", {101}
-            elif kind == "bad_steps":
-                req, svc, want = StepSimulation.Request(steps=10 ** 12), "step_simulation", {INCORRECT_STATE, FAILED}
-            else:
-                req = ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_SPAWNED)
-                svc, want = "reset_simulation", {OK}
-            t0 = time.monotonic()
-            r = call(cl[svc], req)
-            dt = time.monotonic() - t0
-            if r is None:
-                with self.lock:
-                    self.unanswered.append((svc, kind))
-                continue
-            code = r.result.result
-            with self.lock:
-                self.codes.append((svc, kind, code, dt))
-                if code not in GENERAL | OWN.get(svc, set()) or code not in want:
-                    self.wrong.append((svc, kind, code, r.result.error_message))
-                if kind == "spawn" and code == OK:
-                    self.spawn_s.append(dt)
-            if kind == "spawn" and code == OK:
-                mine.append(r.entity_name)
 
-    def churn(self, ex, stop):
-        # A subscriber that joins and leaves the cloud over and over; what it sees while
-        # joined is checked too.
-        node = Node("storm_churn")
-        ex.add_node(node)
-        qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE)
-        joins = 0
-        while not stop.is_set():
-            sub = node.create_subscription(PointCloud2, "/fluid/particles", self.on_cloud, qos)
-            time.sleep(0.3)
-            node.destroy_subscription(sub)
-            joins += 1
-            time.sleep(0.05)
-        self.joins = joins
-
-    def on_cloud(self, m):
-        with self.lock:
-            self.widths.append((time.time(), m.width))
+def churn(a):
+    rclpy.init()
+    joins, clouds, wrong = 0, 0, []
+    qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE)
+    while not os.path.exists(a.stop):
+        node = Node(f"storm_churn_{joins}")
+        got = []
+        sub = node.create_subscription(PointCloud2, "/fluid/particles", lambda m: got.append(m.width), qos)
+        end = time.monotonic() + 0.4
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.destroy_subscription(sub)
+        node.destroy_node()
+        joins += 1
+        clouds += len(got)
+        wrong += [w for w in got if w != a.fluid]
+    print(f"{joins} joins, {clouds} clouds seen, {len(wrong)} not of {a.fluid} points", flush=True)
+    sys.exit(1 if wrong else 0)
 
 
 def storm(a):
     rclpy.init()
-    s = Storm(a)
-    ex = MultiThreadedExecutor(num_threads=4)
+    widths = []
     watch_node = Node("storm_watch")
-    ex.add_node(watch_node)
-    watch_node.create_subscription(PointCloud2, "/fluid/particles", s.on_cloud,
+    watch_node.create_subscription(PointCloud2, "/fluid/particles", lambda m: widths.append(m.width),
                                    QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE))
+    ex = MultiThreadedExecutor(num_threads=2)
+    ex.add_node(watch_node)
     threading.Thread(target=ex.spin, daemon=True).start()
     t_first = time.monotonic() + 30
-    while not s.widths and time.monotonic() < t_first:
+    while not widths and time.monotonic() < t_first:
         time.sleep(0.05)
-    check(bool(s.widths), "the cloud arrives")
-    fluid = s.widths[-1][1]
-    rounds, rss = 0, []
+    check(bool(widths), "the cloud arrives")
+    fluid = widths[-1]
+    rounds, rss, codes, wrong, unanswered = 0, [], [], [], []
     t_start = time.monotonic()
     end = t_start + 60 * (a.minutes or 0)
+    tmp = tempfile.mkdtemp()
+    per = a.calls // a.clients
     while True:
         if a.pid:
-            rss.append((time.monotonic() - t_start, rss_kib(a.pid)))
-        stop = threading.Event()
-        churn = threading.Thread(target=s.churn, args=(ex, stop))
-        churn.start()
-        per = a.calls // a.clients
-        threads = [threading.Thread(target=s.client, args=(k + 100 * rounds, per, ex)) for k in range(a.clients)]
+            rss.append((round(time.monotonic() - t_start, 1), rss_kib(a.pid)))
+        # A subscriber that joins and leaves the cloud over and over, and the clients:
+        # each a process of its own.
+        stop = os.path.join(tmp, f"stop{rounds}")
+        churn = subprocess.Popen([sys.executable, __file__, "churn", str(fluid), stop], stdout=subprocess.PIPE, text=True)
+        outs = [os.path.join(tmp, f"r{rounds}_c{k}.json") for k in range(a.clients)]
         t0 = time.monotonic()
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        stop.set()
-        churn.join()
+        at = ",".join(map(str, a.spawn_at))
+        procs = [subprocess.Popen([sys.executable, __file__, "storm-client", str(k + 100 * rounds), str(per), outs[k],
+                                   "--spawn-at", at, "--cube", str(a.cube)]) for k in range(a.clients)]
+        rcs = [p.wait() for p in procs]
+        open(stop, "w").close()
+        out, _ = churn.communicate(timeout=30)
         rounds += 1
-        print(f"round {rounds}: {per * a.clients} calls from {a.clients} clients in {time.monotonic() - t0:.1f} s, "
-              f"{s.joins} subscriber joins", flush=True)
+        print(f"round {rounds}: {per * a.clients} calls from {a.clients} clients in {time.monotonic() - t0:.1f} s; "
+              f"churn: {out.strip()}", flush=True)
+        check(rcs == [0] * a.clients, f"every client ran to its end: exit codes {rcs}")
+        check(churn.returncode == 0, "the joining and leaving subscriber saw the whole fluid every time")
+        for o in outs:
+            with open(o) as f:
+                r = json.load(f)
+            codes += r["codes"]
+            wrong += r["wrong"]
+            unanswered += r["unanswered"]
         if not a.minutes or time.monotonic() > end:
             break
     time.sleep(1.0)
-    n = len(s.codes) + len(s.unanswered)
-    check(n == rounds * (a.calls // a.clients) * a.clients, f"{n} calls made")
-    check(not s.unanswered, f"every call answered ({len(s.unanswered)} not: {s.unanswered[:5]})")
-    check(not s.wrong, f"every answer has its service's code and the expected one ({len(s.wrong)} not: {s.wrong[:5]})")
+    n = len(codes) + len(unanswered)
+    check(n == rounds * per * a.clients, f"{n} calls made")
+    check(not unanswered, f"every call answered ({len(unanswered)} not: {unanswered[:5]})")
+    check(not wrong, f"every answer has its service's code and the expected one ({len(wrong)} not: {wrong[:5]})")
     by = {}
-    for svc, kind, code, dt in s.codes:
-        by.setdefault(kind, {}).setdefault(code, 0)
-        by[kind][code] += 1
+    for svc, kind, code, dt in codes:
+        by.setdefault(kind, {}).setdefault(str(code), 0)
+        by[kind][str(code)] += 1
     print("codes by kind:", json.dumps(by, sort_keys=True), flush=True)
-    widths = {w for _, w in s.widths}
-    check(widths == {fluid}, f"every one of {len(s.widths)} clouds holds the {fluid} fluid particles (widths seen {sorted(widths)[:5]})")
-    lat = sorted(s.codes, key=lambda c: c[3])
+    seen = set(widths)
+    check(seen == {fluid}, f"every one of {len(widths)} clouds holds the {fluid} fluid particles (seen {sorted(seen)[:5]})")
     q = lambda xs, p: xs[min(len(xs) - 1, int(p * len(xs)))] if xs else float("nan")
-    spawns = sorted(s.spawn_s)
-    print(f"latency: all calls median {q([c[3] for c in lat], 0.5) * 1e3:.1f} ms, p99 {q([c[3] for c in lat], 0.99) * 1e3:.1f} ms, "
-          f"max {lat[-1][3] * 1e3:.1f} ms; spawns ({len(spawns)}) median {q(spawns, 0.5) * 1e3:.1f} ms, "
-          f"max {(spawns[-1] if spawns else float('nan')) * 1e3:.1f} ms", flush=True)
+    lat = sorted(c[3] for c in codes)
+    slow = max(codes, key=lambda c: c[3])
+    spawns = sorted(c[3] for c in codes if c[1] == "spawn" and c[2] == OK)
+    print(f"latency: {len(lat)} calls, median {q(lat, 0.5) * 1e3:.1f} ms, p99 {q(lat, 0.99) * 1e3:.1f} ms, "
+          f"max {lat[-1] * 1e3:.1f} ms; {len(spawns)} spawns, median {q(spawns, 0.5) * 1e3:.1f} ms, "
+          f"p99 {q(spawns, 0.99) * 1e3:.1f} ms, max {(spawns[-1] if spawns else float('nan')) * 1e3:.1f} ms; "
+          f"the slowest: {slow[0]} ({slow[1]})", flush=True)
     if rss:
-        rss.append((time.monotonic() - t_start, rss_kib(a.pid)))
+        rss.append((round(time.monotonic() - t_start, 1), rss_kib(a.pid)))
         print("node RSS (s, KiB):", rss, flush=True)
-        first = next(r for _, r in rss if r)
-        growth = (rss[-1][1] - first) / first
-        print(f"node RSS: {first / 1024:.1f} MiB after the first round's start, {rss[-1][1] / 1024:.1f} MiB at the end: "
-              f"{100 * growth:+.1f} %", flush=True)
+        first, warm, last = rss[0][1], rss[min(1, len(rss) - 1)][1], rss[-1][1]
+        print(f"node RSS: {first / 1024:.1f} MiB at the start, {warm / 1024:.1f} MiB after the first round, "
+              f"{last / 1024:.1f} MiB at the end: {100 * (last - warm) / warm:+.1f} % after the first round", flush=True)
     if a.out:
         with open(a.out, "w") as f:
             json.dump({"rounds": rounds, "codes": by, "rss_kib": rss, "spawn_s": spawns}, f)
@@ -290,8 +297,21 @@ def main():
     st.add_argument("--pid", type=int)
     st.add_argument("--minutes", type=float)
     st.add_argument("--out")
+    spawn_at = dict(type=lambda t: [float(x) for x in t.split(",")], default=[0.03, 0.05, 0.25],
+                    help="where spawns go, X,Y,Z (above the water: nothing makes way)")
+    st.add_argument("--spawn-at", **spawn_at)
+    st.add_argument("--cube", type=float, default=0.03, help="the spawned cubes' size, m")
+    c = sub.add_parser("churn")
+    c.add_argument("fluid", type=int)
+    c.add_argument("stop", help="stops when this file exists")
+    sc = sub.add_parser("storm-client")
+    sc.add_argument("k", type=int)
+    sc.add_argument("calls", type=int)
+    sc.add_argument("out")
+    sc.add_argument("--spawn-at", **spawn_at)
+    sc.add_argument("--cube", type=float, default=0.03)
     a = p.parse_args()
-    watch(a) if a.mode == "watch" else storm(a)
+    {"watch": watch, "storm": storm, "churn": churn, "storm-client": storm_client}[a.mode.replace("_", "-")](a)
 
 
 if __name__ == "__main__":

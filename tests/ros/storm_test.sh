@@ -2,9 +2,11 @@
 # Issue 22: the node under a storm of service calls from 8 rclpy clients (and a
 # subscriber joining and leaving), tests/ros/faults_client.py storm; then SIGINT must
 # still end it cleanly. Runs inside tests/ros/in_netns.sh.
-#   tests/ros/storm_test.sh FLUIDRIG VENV SCENE CLIENTS CALLS [MINUTES]
+#   tests/ros/storm_test.sh FLUIDRIG VENV SCENE CLIENTS CALLS [MINUTES [SPAWN_AT [CUBE]]]
+# (SPAWN_AT X,Y,Z: where spawns go, above the scene's water; CUBE their size; the
+# defaults suit ros_test_tank.)
 set -euo pipefail
-BIN=$1 VENV=$2 SCENE=$3 CLIENTS=$4 CALLS=$5 MINUTES=${6:-}
+BIN=$1 VENV=$2 SCENE=$3 CLIENTS=$4 CALLS=$5 MINUTES=${6:-} SPAWN_AT=${7:-} CUBE=${8:-}
 cd "$(dirname "$0")/../.."
 # shellcheck disable=SC1091
 source "$VENV/env.sh"
@@ -14,7 +16,8 @@ LOG=$(mktemp -d)
 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
 N=$!
 rc=0
-"$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} || rc=$?
+"$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
+    ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} || rc=$?
 kill -INT "$N"
 nrc=0; wait "$N" || nrc=$?
 echo "--- node log (last lines) ---"; tail -20 "$LOG/node.log"
