@@ -67,7 +67,7 @@ fn package_paths_resolve_meshes() {
 
 #[test]
 fn bad_urdfs_name_the_file_and_the_element() {
-    let cases: [(&str, &str, &[&str]); 8] = [
+    let cases: [(&str, &str, &[&str]); 9] = [
         ("notxml.urdf", "this is not xml <", &["notxml.urdf", "cannot read the URDF"]),
         (
             "noattr.urdf",
@@ -98,6 +98,12 @@ fn bad_urdfs_name_the_file_and_the_element() {
             "nan_limit.urdf",
             r#"<robot name="r"><link name="a"/><link name="b"/><joint name="hinge" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/><limit lower="nan" upper="1" effort="1" velocity="1"/></joint></robot>"#,
             &["nan_limit.urdf", "joint `hinge`", "limits must be finite"],
+        ),
+        (
+            // Issue 22: a negative principal moment passed (finite is not enough).
+            "neginertia.urdf",
+            r#"<robot name="r"><link name="a"><inertial><mass value="1"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="-1e-3" iyz="0" izz="1e-3"/></inertial></link></robot>"#,
+            &["neginertia.urdf", "link `a`", "positive semi-definite", "-1.000e-3"],
         ),
         (
             "badjoint.urdf",

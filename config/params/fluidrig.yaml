@@ -13,3 +13,4 @@
     start_paused: false         # start only
     world_frame: world
     max_memory_gib: 0.0         # memory budget of the scene and spawned bodies; 0: half the memory available
+    spawn_roots: []             # folders spawned URDFs may read, besides the scene's package paths and AMENT_PREFIX_PATH (start only)

@@ -118,6 +118,18 @@ def storm_client(a):
                                     ("reset_simulation", ResetSimulation)]}
     for c in cl.values():
         c.wait_for_service(timeout_sec=30.0)
+    # A new client's first reply can be lost while discovery is still matching the
+    # server's reply writer with this client's reader (wait_for_service sees only the
+    # request side; seen here as 2 unanswered of 90,000 calls in a soak, each the first
+    # of a fresh process). So each client first asks until one answer comes back; every
+    # storm call after that must be answered.
+    t_warm = time.monotonic()
+    for _ in range(6):
+        fut = cl["get_entities"].call_async(GetEntities.Request())
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=5.0)
+        if fut.done():
+            break
+    warm_s = time.monotonic() - t_warm
     rng = random.Random(k)
     mine, codes, wrong, unanswered = [], [], [], []
     for i in range(a.calls):
@@ -170,7 +182,7 @@ def storm_client(a):
         rclpy.spin_until_future_complete(node, fut, timeout_sec=30.0)
         dt = time.monotonic() - t0
         if not fut.done():
-            unanswered.append((svc, kind))
+            unanswered.append((svc, kind, i))
             continue
         r = fut.result()
         code = r.result.result
@@ -180,9 +192,9 @@ def storm_client(a):
         if kind == "spawn" and code == OK:
             mine.append(r.entity_name)
     with open(a.out, "w") as f:
-        json.dump({"codes": codes, "wrong": wrong, "unanswered": unanswered}, f)
-    node.destroy_node()
-    rclpy.shutdown()
+        json.dump({"codes": codes, "wrong": wrong, "unanswered": unanswered, "warm_s": warm_s}, f)
+    # rclpy's shutdown was seen to spin forever here now and then; nothing is left to do.
+    os._exit(0)
 
 
 def churn(a):
@@ -202,7 +214,7 @@ def churn(a):
         clouds += len(got)
         wrong += [w for w in got if w != a.fluid]
     print(f"{joins} joins, {clouds} clouds seen, {len(wrong)} not of {a.fluid} points", flush=True)
-    sys.exit(1 if wrong else 0)
+    os._exit(1 if wrong else 0)
 
 
 def storm(a):
@@ -219,7 +231,7 @@ def storm(a):
         time.sleep(0.05)
     check(bool(widths), "the cloud arrives")
     fluid = widths[-1]
-    rounds, rss, codes, wrong, unanswered = 0, [], [], [], []
+    rounds, rss, codes, wrong, unanswered, warm = 0, [], [], [], [], []
     t_start = time.monotonic()
     end = t_start + 60 * (a.minutes or 0)
     tmp = tempfile.mkdtemp()
@@ -250,12 +262,16 @@ def storm(a):
             codes += r["codes"]
             wrong += r["wrong"]
             unanswered += r["unanswered"]
+            warm.append(r["warm_s"])
         if not a.minutes or time.monotonic() > end:
             break
     time.sleep(1.0)
     n = len(codes) + len(unanswered)
     check(n == rounds * per * a.clients, f"{n} calls made")
-    check(not unanswered, f"every call answered ({len(unanswered)} not: {unanswered[:5]})")
+    check(not unanswered, f"every call answered ({len(unanswered)} not (service, kind, index): {unanswered[:5]})")
+    slow_warm = [w for w in warm if w > 1.0]
+    print(f"first answers: {len(slow_warm)} of {len(warm)} clients waited over 1 s for theirs (max {max(warm):.1f} s)",
+          flush=True)
     check(not wrong, f"every answer has its service's code and the expected one ({len(wrong)} not: {wrong[:5]})")
     by = {}
     for svc, kind, code, dt in codes:

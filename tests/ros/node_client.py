@@ -354,7 +354,7 @@ def main_full(c, n_fluid, dt):
     # --- parameters
     names = c.call("list_parameters", ListParameters.Request()).result.names
     for n in ["scene", "publish_rate", "point_fields", "reliability", "max_points", "oversize", "real_time_factor",
-              "start_paused", "world_frame"]:
+              "start_paused", "world_frame", "max_memory_gib", "spawn_roots"]:
         check(n in names, f"parameter {n} listed")
     vals = c.call("get_parameters", GetParameters.Request(names=["publish_rate", "point_fields", "reliability"])).values
     check(vals[0].double_value == 30.0, f"publish_rate reads 30: {vals[0].double_value}")
@@ -366,6 +366,9 @@ def main_full(c, n_fluid, dt):
     check(not res[0].successful and "publish_rate" in res[0].reason, f"publish_rate -1 refused: {res[0].reason}")
     res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("reliability", value="best_effort").to_parameter_msg()])).results
     check(not res[0].successful and "read-only" in res[0].reason, f"reliability is read-only: {res[0].reason}")
+    # Issue 22: any participant can set parameters; none may widen what spawns can read.
+    res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("spawn_roots", value=["/"]).to_parameter_msg()])).results
+    check(not res[0].successful and "read-only" in res[0].reason, f"spawn_roots is read-only: {res[0].reason}")
     res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("point_fields", value=["pressure", "density"]).to_parameter_msg()])).results
     check(res[0].successful, "set point_fields pressure, density")
     t_set = time.monotonic()

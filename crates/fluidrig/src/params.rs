@@ -167,6 +167,10 @@ impl Config {
                 ParamValue::String(s) => {
                     self.spawn_roots = s.split(':').filter(|p| !p.is_empty()).map(PathBuf::from).collect()
                 }
+                // `[]` in a params file has no element to type it by.
+                ParamValue::BoolArray(a) if a.is_empty() => self.spawn_roots.clear(),
+                ParamValue::IntegerArray(a) if a.is_empty() => self.spawn_roots.clear(),
+                ParamValue::DoubleArray(a) if a.is_empty() => self.spawn_roots.clear(),
                 _ => return bad("a list of folders (or one string, `:`-separated)"),
             },
             _ => return Err(ParamError::Unknown { name: name.to_string() }),

@@ -452,6 +452,20 @@ pub fn load_robot_text(
             if !tensor.iter().all(|x| x.is_finite()) {
                 return Err(AssetError::Link { file, link: link.name.clone(), why: "inertia must be finite".into() });
             }
+            // A body's principal moments are never negative (a negative one makes the
+            // rigid solver accelerate the wrong way and blow up).
+            let moments = tensor.symmetric_eigenvalues();
+            let scale = moments.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if moments.iter().any(|&x| x < -1e-9 * scale) {
+                return Err(AssetError::Link {
+                    file,
+                    link: link.name.clone(),
+                    why: format!(
+                        "inertia must be positive semi-definite, but its principal moments are {:.3e}, {:.3e}, {:.3e} kg m^2",
+                        moments[0], moments[1], moments[2]
+                    ),
+                });
+            }
             let rot = in_group.rotation.to_rotation_matrix().into_inner();
             parts.push((m, in_group.translation.vector, rot * tensor * rot.transpose()));
             mass += m;

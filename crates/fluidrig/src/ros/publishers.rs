@@ -8,7 +8,7 @@ use crate::msgs::cloud::PointCloud2;
 use crate::msgs::topics::{FrameMessages, Qos, Topic};
 use crate::msgs::{Clock, PoseArray, TfMessage};
 use ros2_client::{Node, Publisher};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// The publishers of the node's topics.
 pub struct Publishers {
@@ -17,6 +17,8 @@ pub struct Publishers {
     tf: Publisher<TfMessage>,
     tf_static: Publisher<TfMessage>,
     clock: Publisher<Clock>,
+    /// Clouds the writer would not take (a reliable subscriber that stopped reading).
+    cloud_failures: AtomicU64,
 }
 
 impl Publishers {
@@ -34,7 +36,7 @@ impl Publishers {
         let tf_static = create_publisher(node, &n, ty, q)?;
         let (n, ty, q) = make(Topic::Clock);
         let clock = create_publisher(node, &n, ty, q)?;
-        Ok(Publishers { cloud, poses, tf, tf_static, clock })
+        Ok(Publishers { cloud, poses, tf, tf_static, clock, cloud_failures: AtomicU64::new(0) })
     }
 
     /// Publishes one frame; its clouds are packed only when someone subscribes to them.
@@ -47,7 +49,14 @@ impl Publishers {
         for c in m.clouds {
             match self.cloud.publish(c) {
                 Ok(()) => sent += 1,
-                Err(e) => eprintln!("fluidrig: fluid/particles: {e:?}"),
+                Err(e) => {
+                    // Said without the message (a cloud's bytes), and not for every one:
+                    // the first, then each time the count doubles.
+                    let n = self.cloud_failures.fetch_add(1, Ordering::Relaxed) + 1;
+                    if n.is_power_of_two() {
+                        eprintln!("fluidrig: fluid/particles: a cloud was not sent ({e}); {n} so far");
+                    }
+                }
             }
         }
         let _ = self.poses.publish(m.poses);
