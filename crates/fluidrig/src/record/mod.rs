@@ -64,6 +64,9 @@ pub struct Summary {
     pub(crate) stats: BagStats,
     /// Wall time the physics spent waiting for the writer (queue full).
     pub(crate) physics_waited_s: f64,
+    /// Frames not recorded because the writer stayed stalled past the recorder's
+    /// patience (the node's; `simulate` waits as long as it takes).
+    pub dropped_frames: u64,
 }
 
 impl std::fmt::Display for Summary {
@@ -82,7 +85,11 @@ impl std::fmt::Display for Summary {
             self.stats.payload_bytes as f64 / 1e6,
             self.stats.chunks,
             self.physics_waited_s
-        )
+        )?;
+        if self.dropped_frames > 0 {
+            write!(f, "; {} frames dropped while the writer was stalled", self.dropped_frames)?;
+        }
+        Ok(())
     }
 }
 
@@ -100,6 +107,10 @@ pub struct Recorder {
     thread: Option<JoinHandle<Result<(u64, BagStats), BagError>>>,
     dir: PathBuf,
     waited: std::cell::Cell<Duration>,
+    /// How long one frame may wait for a full queue before it is dropped (`None`: as
+    /// long as it takes).
+    patience: Option<Duration>,
+    dropped: std::cell::Cell<u64>,
 }
 
 impl Recorder {
@@ -120,13 +131,27 @@ impl Recorder {
             .name("recorder".into())
             .spawn(move || write_frames(writer, rx))
             .map_err(|e| BagError::Io { path: opts.dir.clone(), source: e })?;
-        Ok(Recorder { tx: Some(tx), thread: Some(thread), dir: opts.dir, waited: Default::default() })
+        Ok(Recorder {
+            tx: Some(tx),
+            thread: Some(thread),
+            dir: opts.dir,
+            waited: Default::default(),
+            patience: None,
+            dropped: Default::default(),
+        })
+    }
+
+    /// A frame that finds the queue full waits at most `d`, then is dropped and counted
+    /// (the node: a stalled disk must not stall the simulation and its services).
+    pub fn with_patience(mut self, d: Duration) -> Recorder {
+        self.patience = Some(d);
+        self
     }
 
     /// Queues the snapshot (shared, not copied) with the layout of its clouds and
     /// whether the set of bodies changed; waits only when the writer is [`QUEUE`] frames
-    /// behind. False when the writer has stopped (its error comes from
-    /// [`Recorder::finish`]).
+    /// behind (at most the patience, then the frame is dropped and counted). False when
+    /// the writer has stopped (its error comes from [`Recorder::finish`]).
     pub fn record(&self, snapshot: &Arc<Snapshot>, layout: &CloudLayout, bodies_changed: bool) -> bool {
         let Some(tx) = &self.tx else { return false };
         let entry = Entry { snapshot: snapshot.clone(), layout: layout.clone(), bodies_changed };
@@ -134,7 +159,33 @@ impl Recorder {
             Ok(()) => true,
             Err(TrySendError::Full(f)) => {
                 let t0 = Instant::now();
-                let ok = tx.send(f).is_ok();
+                let ok = match self.patience {
+                    None => tx.send(f).is_ok(),
+                    Some(p) => {
+                        let mut f = f;
+                        loop {
+                            std::thread::sleep(Duration::from_millis(2));
+                            match tx.try_send(f) {
+                                Ok(()) => break true,
+                                Err(TrySendError::Disconnected(_)) => break false,
+                                Err(TrySendError::Full(back)) if t0.elapsed() >= p => {
+                                    drop(back);
+                                    let n = self.dropped.get() + 1;
+                                    self.dropped.set(n);
+                                    if n.is_power_of_two() {
+                                        eprintln!(
+                                            "fluidrig: recording: the writer has been stalled for {:.1} s; \
+                                             {n} frames dropped so far",
+                                            p.as_secs_f64()
+                                        );
+                                    }
+                                    break true;
+                                }
+                                Err(TrySendError::Full(back)) => f = back,
+                            }
+                        }
+                    }
+                };
                 self.waited.set(self.waited.get() + t0.elapsed());
                 ok
             }
@@ -149,7 +200,13 @@ impl Recorder {
             Some(Ok(r)) => r?,
             _ => return Err(BagError::Input("the recorder thread panicked".into())),
         };
-        Ok(Summary { dir: self.dir.clone(), frames, stats, physics_waited_s: self.waited.get().as_secs_f64() })
+        Ok(Summary {
+            dir: self.dir.clone(),
+            frames,
+            stats,
+            physics_waited_s: self.waited.get().as_secs_f64(),
+            dropped_frames: self.dropped.get(),
+        })
     }
 }
 
@@ -204,5 +261,42 @@ fn write_frames(mut w: BagWriter, rx: Receiver<Entry>) -> Result<(u64, BagStats)
             let _ = w.finish();
             Err(e)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 22: with patience (the node's), a writer that stalls costs the physics at
+    /// most the patience per frame, and the frames it could not take are counted, not
+    /// queued without bound.
+    #[test]
+    fn a_stalled_writer_drops_frames_after_the_patience() {
+        let scene_file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/scenes/ros_test_tank.yaml");
+        let scene = fluidrig_sim::scene::Scene::load(&scene_file).expect("scene");
+        let sim = fluidrig_sim::sim::Simulation::new(&scene).expect("builds");
+        let snapshot = Arc::new(Snapshot::capture(&sim, None));
+        let layout = crate::params::Config::defaults(scene_file).layout();
+        // A writer that never reads: its receiver is held, never drained.
+        let (tx, _stalled) = std::sync::mpsc::sync_channel::<Entry>(QUEUE);
+        let patience = Duration::from_millis(30);
+        let r = Recorder {
+            tx: Some(tx),
+            thread: None,
+            dir: PathBuf::from("stalled"),
+            waited: Default::default(),
+            patience: Some(patience),
+            dropped: Default::default(),
+        };
+        let t0 = Instant::now();
+        for _ in 0..QUEUE + 5 {
+            assert!(r.record(&snapshot, &layout, false), "a stalled writer is not a stopped one");
+        }
+        let took = t0.elapsed();
+        assert_eq!(r.dropped.get(), 5, "the frames past the queue are dropped and counted");
+        // Each dropped frame waited its patience and not much more (5 x 30 ms; the
+        // bound leaves room for a busy machine's scheduling).
+        assert!(took >= 5 * patience && took < Duration::from_secs(5), "{took:?}");
     }
 }

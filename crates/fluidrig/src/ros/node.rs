@@ -74,10 +74,14 @@ fn start_recorder(
     opts.cloud_best_effort = config.best_effort;
     opts.custom_data.insert("scene".into(), config.scene.display().to_string());
     opts.custom_data.insert("node".into(), node.fully_qualified_name());
-    let r = Recorder::start(opts).map_err(|e| match e {
-        BagError::Input(m) => input_error(m),
-        e => e.into(),
-    })?;
+    // A stalled disk must not stall the simulation and its services: a frame waits at
+    // most 2 s for the writer, then is dropped and counted.
+    let r = Recorder::start(opts)
+        .map_err(|e| match e {
+            BagError::Input(m) => input_error(m),
+            e => e.into(),
+        })?
+        .with_patience(std::time::Duration::from_secs(2));
     eprintln!("fluidrig: recording to {}", dir.display());
     Ok(r)
 }
