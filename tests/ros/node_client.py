@@ -369,6 +369,12 @@ def main_full(c, n_fluid, dt):
     # Issue 22: any participant can set parameters; none may widen what spawns can read.
     res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("spawn_roots", value=["/"]).to_parameter_msg()])).results
     check(not res[0].successful and "read-only" in res[0].reason, f"spawn_roots is read-only: {res[0].reason}")
+    reasons = []
+    for path in ["/etc/passwd", "/etc/no_such_scene.yaml"]:
+        res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("scene", value=path).to_parameter_msg()])).results
+        reasons.append(res[0].reason.replace(path, "PATH"))
+        check(not res[0].successful and "refused" in res[0].reason, f"scene {path} refused: {res[0].reason}")
+    check(reasons[0] == reasons[1], "a scene outside the roots is refused alike whether or not it exists")
     res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("point_fields", value=["pressure", "density"]).to_parameter_msg()])).results
     check(res[0].successful, "set point_fields pressure, density")
     t_set = time.monotonic()

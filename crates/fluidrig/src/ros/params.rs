@@ -3,6 +3,7 @@
 //! a change, then handed to the physics thread.
 
 use crate::params::{Config, ParamValue, PARAMETERS, READ_ONLY};
+use fluidrig_sim::assets::FileRoots;
 use fluidrig_sim::scene::Scene;
 use ros2_client::{NodeOptions, ParameterValue};
 
@@ -26,6 +27,21 @@ pub fn declare(config: &Config, changes: async_channel::Sender<(String, ParamVal
             let mut next = c.clone();
             next.set(name, &v).map_err(|e| e.to_string())?;
             if name == "scene" {
+                // Any participant can set it: only scenes under the start scene's folder,
+                // AMENT_PREFIX_PATH's share folders and spawn_roots are read, and a path
+                // outside is refused the same way whether or not it exists.
+                let start_dir = match start.scene.parent() {
+                    Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                    _ => std::path::PathBuf::from("."),
+                };
+                let roots = FileRoots::with_ament(&[start_dir], &start.spawn_roots);
+                if !roots.admits(&next.scene) {
+                    return Err(format!(
+                        "scene `{}` refused: a scene set while running must lie under the start scene's folder, \
+                         AMENT_PREFIX_PATH's share folders or spawn_roots",
+                        next.scene.display()
+                    ));
+                }
                 Scene::load(&next.scene).map_err(|e| e.to_string())?;
             }
             *c = next;
