@@ -102,8 +102,9 @@ def watch(a):
         json.dump(seen, f)
     print(f"faults_client: watched {a.seconds} s: {len(seen['clock'])} clock messages, {len(seen['cloud'])} clouds, "
           f"{len(seen['state'])} answers, {unanswered} unanswered", flush=True)
-    ex.shutdown()
-    rclpy.shutdown()
+    # Shutting rclpy down beside the spinning executor thread was seen to abort
+    # ("terminate called without an active exception"); everything is written.
+    os._exit(0)
 
 
 def storm_client(a):
