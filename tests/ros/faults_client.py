@@ -237,6 +237,13 @@ def storm(a):
     end = t_start + 60 * (a.minutes or 0)
     tmp = tempfile.mkdtemp()
     per = a.calls // a.clients
+    samples = []  # the node's RSS every 10 s, through the rounds too
+    if a.pid:
+        def sample():
+            while True:
+                samples.append((round(time.monotonic() - t_start, 1), rss_kib(a.pid)))
+                time.sleep(10.0)
+        threading.Thread(target=sample, daemon=True).start()
     while True:
         if a.pid:
             rss.append((round(time.monotonic() - t_start, 1), rss_kib(a.pid)))
@@ -291,13 +298,14 @@ def storm(a):
           f"the slowest: {slow[0]} ({slow[1]})", flush=True)
     if rss:
         rss.append((round(time.monotonic() - t_start, 1), rss_kib(a.pid)))
-        print("node RSS (s, KiB):", rss, flush=True)
+        print("node RSS at each round's start (s, KiB):", rss, flush=True)
+        print("node RSS every 10 s (s, KiB):", samples, flush=True)
         first, warm, last = rss[0][1], rss[min(1, len(rss) - 1)][1], rss[-1][1]
         print(f"node RSS: {first / 1024:.1f} MiB at the start, {warm / 1024:.1f} MiB after the first round, "
               f"{last / 1024:.1f} MiB at the end: {100 * (last - warm) / warm:+.1f} % after the first round", flush=True)
     if a.out:
         with open(a.out, "w") as f:
-            json.dump({"rounds": rounds, "codes": by, "rss_kib": rss, "spawn_s": spawns}, f)
+            json.dump({"rounds": rounds, "codes": by, "rss_kib": rss, "rss_every_10_s": samples, "spawn_s": spawns}, f)
     print("faults_client: all checks passed", flush=True)
     os._exit(0)
 
