@@ -26,6 +26,8 @@ wait_for() { # FILE TEXT SECONDS
 
 "$BIN" run config/scenes/ros_test_tank.yaml --record "$W/small/bag" > "$W/node.log" 2>&1 &
 N=$!
+# Whatever fails below, the node does not outlive the test.
+trap 'kill -9 "$N" 2>/dev/null || true' EXIT
 wait_for "$W/node.log" "recording to" 60
 "$PY" tests/ros/faults_client.py watch 24 "$W/watch.json" > "$W/watch.log" 2>&1 &
 C=$!

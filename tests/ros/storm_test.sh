@@ -15,6 +15,8 @@ export FLUIDRIG_LOOPBACK_ONLY=1
 LOG=$(mktemp -d)
 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
 N=$!
+# Whatever fails below, the node does not outlive the test.
+trap 'kill -9 "$N" 2>/dev/null || true' EXIT
 rc=0
 "$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
     ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} || rc=$?
