@@ -208,14 +208,13 @@ impl Simulation {
                 t.x, t.y, t.z, c.min, c.max
             )));
         }
-        let norm = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if norm(&linvel) > limits::SPEED || norm(&angvel) > limits::SPIN {
+        if limits::length(&linvel) > limits::SPEED || limits::length(&angvel) > limits::SPIN {
             return Err(EditError::BadPose(format!(
                 "the twist must be at most {} m/s and {} rad/s, got {:.4e} m/s and {:.4e} rad/s",
                 limits::SPEED,
                 limits::SPIN,
-                norm(&linvel),
-                norm(&angvel)
+                limits::length(&linvel),
+                limits::length(&angvel)
             )));
         }
         let Some(cp) = self.coupling.as_mut() else { return Err(EditError::NotFound(name.to_string())) };

@@ -20,6 +20,11 @@ pub enum MeshError {
     BadScale { file: String, scale: [f64; 3] },
 }
 
+/// A caught panic's message, when its payload is a `&str` or a `String`.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> Option<String> {
+    payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned())
+}
+
 /// Reads a mesh file, applies `scale` per axis and welds coincident vertices
 /// ([`TriMesh::weld`]). Returns the mesh and whether it is closed.
 pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<(TriMesh, bool), MeshError> {
@@ -30,10 +35,11 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<(TriMesh, bool), MeshEr
     // mesh-loader 0.1.13 panics on some malformed files (a COLLADA index past its
     // vertices, found by `fluidrig bench fuzz`): such a file is refused like any other
     // bad mesh, and the node goes on.
-    let loaded = std::panic::catch_unwind(|| mesh_loader::Loader::default().load(path)).map_err(|p| {
-        let why = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned());
-        MeshError::Malformed { file: file.clone(), why: why.unwrap_or_else(|| "the mesh reader failed".into()) }
-    })?;
+    let loaded =
+        std::panic::catch_unwind(|| mesh_loader::Loader::default().load(path)).map_err(|p| MeshError::Malformed {
+            file: file.clone(),
+            why: panic_text(p.as_ref()).unwrap_or_else(|| "the mesh reader failed".into()),
+        })?;
     let scene = loaded.map_err(|source| MeshError::Read { file: file.clone(), source })?;
     let mut raw_v = Vec::new();
     let mut raw_t = Vec::new();

@@ -26,6 +26,11 @@ pub mod limits {
     pub const SETTLE: f64 = 10.0;
     /// A probe's sampling rate, Hz.
     pub const RATE: f64 = 1.0e6;
+
+    /// A vector's length, as the limits on speeds, spins and gravity measure it.
+    pub fn length(v: &[f64; 3]) -> f64 {
+        v.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
 }
 
 pub use fluidrig_sph::sampling::level_set::Primitive;

@@ -46,7 +46,7 @@ impl Checker<'_> {
     /// Finite, with a length of at most `limit` (`unit` and `why` for the message).
     fn bounded3(&self, field: &str, v: [f64; 3], limit: f64, unit: &str, why: &str) -> Result<[f64; 3], SceneError> {
         self.finite3(field, v)?;
-        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let n = limits::length(&v);
         if n <= limit {
             Ok(v)
         } else {

@@ -217,11 +217,7 @@ fn keep_cache_apart(failures: &Path) {
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    let msg = payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic".into());
+    let msg = fluidrig_sim::assets::mesh::panic_text(payload).unwrap_or_else(|| "a panic".into());
     let at = LAST_PANIC.lock().ok().and_then(|p| p.clone()).unwrap_or_default();
     format!("panic at {at}: {msg}")
 }
