@@ -1,7 +1,8 @@
 //! The stress suite of `fluidrig bench stability` (quick variant: 10,000 steps at rest)
 //! as a test: the cases meant to be stable finish with no NaN and nothing escaped, and
 //! the step that is too large is stopped with the step and the cause. Under WCSPH:
-//! DFSPH does not hold it yet (README, "Solvers").
+//! DFSPH holds three of its five cases (README, "Solvers"); the one it was last made to
+//! hold is tested under DFSPH below.
 
 mod common;
 use common::temp_dir;
@@ -35,4 +36,22 @@ fn the_stress_suite_holds() {
     let drift = rest["energy_drift"].as_f64().expect("number");
     // 1 % of the potential energy: the initial lattice settles by a fraction of a spacing.
     assert!(drift < 0.01, "energy drift at rest {drift}");
+}
+
+/// A 5000 kg/m^3 cube entering 15 cm of water at 10 m/s reaches the floor within 20 ms,
+/// with water still under it: particles in a gap narrower than themselves, which no
+/// pressure can bring to rest density. DFSPH's solve once pumped their pressure up
+/// every iteration and threw their neighbours out at 10^5 m/s (blow-up at step 33); it
+/// now aims them at what their boundary share allows (`fluidrig_sph::dfsph::PACKED`).
+#[test]
+fn a_heavy_body_closing_on_the_floor_holds_under_dfsph() {
+    let method = fluidrig_sim::scene::Method::Dfsph(Default::default());
+    let r = fluidrig::bench::stability::stress_case("heavy_body_at_10_m_s", true, method).expect("the case runs");
+    assert!(r.completed, "{:?}", r.error);
+    assert_eq!((r.nan_count, r.escaped), (0, 0), "no NaN, nothing escaped");
+    // Below the runaway limit (doubled density) with a margin: the squeezed particles
+    // aim at up to B_i / 0.9 (about 1.25 rho0 at B_i = 1.12) and are pressed beyond it
+    // while the cube lands.
+    assert!(r.max_compression < 0.6, "max compression {}", r.max_compression);
+    assert!(r.as_expected);
 }

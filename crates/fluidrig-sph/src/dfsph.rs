@@ -21,6 +21,7 @@
 //!   neighbourhood ([`FULL_NEIGHBOURHOOD`]; at the free surface the kernel deficit makes
 //!   D_i meaningless), until dt times the mean of max(D_i, 0) is at most
 //!   `max_divergence_error`
+//! - a particle packed by boundaries alone aims at more than rest density ([`PACKED`])
 //! - both solves start from `warm_start` times the last step's pressures (the density
 //!   solve's are the fluid's `p / rho^2` times rho0, which probes read as its pressure)
 //! - the boundary sample k receives m kappa_i G_ik from particle i per unit of time (the
@@ -44,6 +45,17 @@ type V64 = nalgebra::Vector3<f64>;
 /// for the divergence solve (a full neighbourhood at h = 4 r has about 33; the threshold
 /// is SPlisHSPlasH's for 3D).
 pub const FULL_NEIGHBOURHOOD: usize = 20;
+
+/// A particle whose own and boundary neighbours' share of its density, B_i (relative
+/// to rho0), is above this is squeezed between boundaries (a body closing on a wall
+/// leaves it a gap narrower than itself): it may be that no move of its fluid
+/// neighbours brings it to rest density, and a pressure growing every iteration would
+/// throw them out at hundreds of m/s. Its constant-density solve aims at
+/// B_i / PACKED instead of 1 (no more fluid than a ninth of its boundary share), which
+/// its neighbours can always reach. Measured: B_i at most 0.73-0.78 in a settled tank
+/// and in the corners of a tank filled to its closed lid, 1.12 under a 5000 kg/m^3
+/// cube meeting the floor (`fluidrig bench stability --method dfsph`).
+pub const PACKED: f32 = 0.9;
 
 /// Settings of the two solves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -129,6 +141,9 @@ pub struct Dfsph {
     bnd_flux: Vec<f32>,
     /// Whether each particle has a full neighbourhood.
     full: Vec<bool>,
+    /// Each particle's target density of the constant-density solve, relative to rho0:
+    /// 1, or more where boundaries alone pack it ([`PACKED`]).
+    target: Vec<f32>,
     /// The solve's source term of each particle, then its kappa of the iteration.
     src: Vec<f32>,
     k: Vec<f32>,
@@ -162,6 +177,8 @@ impl Dfsph {
         self.factor.resize(n, 0.0);
         self.bnd_sum.resize(n, Vec3::zeros());
         self.full.resize(n, false);
+        self.target.resize(n, 1.0);
+        let own = w.mass / w.rho0 * kernel.w(0.0);
         let vf = w.mass / w.rho0;
         let mirror = self.params.boundary_pressure;
         let inv_rho0 = 1.0 / w.rho0;
@@ -173,9 +190,10 @@ impl Dfsph {
             .zip(self.factor.par_chunks_mut(BLOCK))
             .zip(self.bnd_sum.par_chunks_mut(BLOCK))
             .zip(self.full.par_chunks_mut(BLOCK))
+            .zip(self.target.par_chunks_mut(BLOCK))
             .enumerate()
             .with_max_len(1)
-            .for_each(|(b, ((((g, blk), factor), bnd_sum), full))| {
+            .for_each(|(b, (((((g, blk), factor), bnd_sum), full), target))| {
                 for axis in 0..3 {
                     g.fluid[axis].resize(blk.fluid.len(), 0.0);
                     g.bnd[axis].resize(blk.bnd.len(), 0.0);
@@ -186,11 +204,14 @@ impl Dfsph {
                     let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
                     let (sum_f, sq) = fluid_grads(kernel, x, xi, &blk.fluid[s..e], vf, g, s, wide);
                     let mut sum_b = Vec3::zeros();
+                    let mut rho_b = own;
                     let (bs, be) = (blk.bnd_off[l] as usize, blk.bnd_off[l + 1] as usize);
                     for (slot, &kk) in (bs..be).zip(&blk.bnd[bs..be]) {
                         let kk = kk as usize;
                         let d = xi - bx[kk];
-                        let gk = kernel.grad(d, d.norm()) * (psi[kk] * inv_rho0);
+                        let r = d.norm();
+                        let gk = kernel.grad(d, r) * (psi[kk] * inv_rho0);
+                        rho_b += kernel.w(r) * psi[kk] * inv_rho0;
                         for axis in 0..3 {
                             g.bnd[axis][slot] = gk[axis];
                         }
@@ -201,6 +222,7 @@ impl Dfsph {
                     let total = (sum_f + sum_b).dot(&(sum_f + sum_b * mirror)) + sq;
                     factor[l] = if total > 0.0 && total.is_finite() { 1.0 / total } else { 0.0 };
                     bnd_sum[l] = sum_b;
+                    target[l] = (rho_b / PACKED).max(1.0);
                     full[l] = (e - s) + (be - bs) >= FULL_NEIGHBOURHOOD;
                 }
             });
@@ -213,10 +235,12 @@ impl Dfsph {
         let ws = p.warm_start * w.rho0;
         let start: Vec<f32> = f.p_rho2.par_iter().map(|&x| ws * x.max(0.0)).collect();
         let rho = std::mem::take(&mut f.rho);
+        let target = std::mem::take(&mut self.target);
         let inv_rho0 = 1.0 / w.rho0;
-        let source = |d: f32, i: usize| rho[i] * inv_rho0 + dt * d - 1.0;
+        let source = |d: f32, i: usize| rho[i] * inv_rho0 + dt * d - target[i];
         let out = self.solve(f, start, dt, w, source, 1.0 / (dt * dt), p.min_density_iterations, p.max_density_error);
         f.rho = rho;
+        self.target = target;
         f.p_rho2.par_iter_mut().zip(self.sum_k.par_iter()).for_each(|(p, &k)| *p = k * inv_rho0);
         out
     }
