@@ -34,33 +34,53 @@ fn hydrostatic(method: Method) {
         (0..s.t.len()).filter(|&i| s.t[i] >= t_end - 0.1 - 1e-9).collect()
     };
 
+    // The floor's load per area under a 4 cm disc at its centre (`wall_pressure`), and
+    // the pressure extrapolated to the floor from the particles (`pressure`).
+    let load = probe(&series, "floor_load");
     let floor = probe(&series, "floor_pressure");
-    let idx = window(floor);
+    let idx = window(load);
     assert!(idx.len() >= 5, "enough samples in the window");
-    let mut worst = 0.0f64;
-    for &i in &idx {
-        let p = scalars(floor)[i];
-        // 3 %: the bound. Sample by sample, not averaged: WCSPH pressure carries
-        // acoustic noise (period 4 H / c_s = 0.03 s here) that settling must have damped,
-        // DFSPH's the residual of its solves (mean density error 0.05 %).
-        assert!(
-            (p - expect_floor).abs() <= 0.03 * expect_floor,
-            "{}: floor pressure {p:.1} Pa at t = {:.3} s, expected {expect_floor:.1} Pa within 3 %",
-            method.name(),
-            floor.t[i]
-        );
-        worst = worst.max((p - expect_floor).abs() / expect_floor);
+    // 3 %: the bound. Sample by sample, not averaged: WCSPH pressure carries
+    // acoustic noise (period 4 H / c_s = 0.03 s here) that settling must have damped,
+    // DFSPH's the residual of its solves (mean density error 0.05 %) and a slosh
+    // settling cannot have damped entirely (the samples swing by 2.5 % and average to
+    // 0.4 % under DFSPH).
+    let within = |name: &str, s: &fluidrig_sim::probes::ProbeSeries| -> f64 {
+        let mut worst = 0.0f64;
+        for &i in &idx {
+            let p = scalars(s)[i];
+            assert!(
+                (p - expect_floor).abs() <= 0.03 * expect_floor,
+                "{}: {name} {p:.1} Pa at t = {:.3} s, expected {expect_floor:.1} Pa within 3 %",
+                method.name(),
+                s.t[i]
+            );
+            worst = worst.max((p - expect_floor).abs() / expect_floor);
+        }
+        eprintln!("{}: {name} within {:.2} % of rho0 g H over the last 0.1 s", method.name(), 100.0 * worst);
+        worst
+    };
+    within("floor load", load);
+    // The particles' pressure extrapolated to the floor holds it under WCSPH (whose
+    // boundary mirrors the particle's pressure). Under DFSPH the boundary takes the
+    // particle's pressure once (`boundary_pressure: 1`, the constraint's own
+    // gradient), so the particles touching the floor carry about twice the pressure
+    // the floor feels: the extrapolation reads some 44 % high there while the wall's
+    // load and the interior are right (README, "Solvers").
+    if method == Method::Wcsph {
+        within("floor pressure extrapolated", floor);
+    } else {
+        let p = *scalars(floor).last().expect("samples");
+        eprintln!("{}: floor pressure extrapolated {p:.1} Pa (rho0 g H = {expect_floor:.1})", method.name());
     }
 
-    eprintln!("{}: floor pressure within {:.2} % of rho0 g H over the last 0.1 s", method.name(), 100.0 * worst);
-
-    // The hydrostatic gradient between the floor and mid-depth (0.05 m up) is rho0 g.
-    // Bound 10 %: each reading carries the ~2 % acoustic noise of ~1000 Pa seen above,
+    // The hydrostatic gradient between the floor's load and mid-depth (0.05 m up) is
+    // rho0 g. Bound 10 %: each reading carries the ~2 % noise of ~1000 Pa seen above,
     // about 4 % of the 490 Pa difference, and the probes are a particle size across.
     let mid = probe(&series, "mid_depth_pressure");
     for &i in &window(mid) {
-        assert_eq!(mid.t[i], floor.t[i], "probes sampled together");
-        let gradient = (scalars(floor)[i] - scalars(mid)[i]) / 0.05;
+        assert_eq!(mid.t[i], load.t[i], "probes sampled together");
+        let gradient = (scalars(load)[i] - scalars(mid)[i]) / 0.05;
         assert!(
             (gradient - rho0 * g).abs() <= 0.10 * rho0 * g,
             "pressure gradient {gradient:.0} Pa/m at t = {:.3}, expected {:.0}",
@@ -97,4 +117,36 @@ fn hydrostatic(method: Method) {
     let wh = probe(&series, "water_height");
     let last = *scalars(wh).last().expect("samples");
     assert!((last - depth).abs() <= scene.solver.spacing(), "water height {last} vs {depth}");
+}
+
+/// A wall disc must lie on one wall of the tank and fit on it; the open top is no wall.
+#[test]
+fn a_wall_pressure_disc_is_refused_off_the_walls() {
+    let text = std::fs::read_to_string(common::repo_path("config/scenes/hydrostatic.yaml")).expect("read");
+    let (head, _) = text.split_once("probes:").expect("a probes block");
+    let (_, tail) = text.split_once("# The lattice start").expect("the settle block after the probes");
+    let with = |probe: &str| {
+        fluidrig_sim::scene::Scene::from_yaml(
+            &format!("{head}probes:\n  - {{ kind: wall_pressure, {probe} }}\n# The lattice start{tail}"),
+            "s.yaml",
+            "s",
+        )
+    };
+    let ok = with("point_m: [0.0, 0.025, 0.05], diameter_m: 0.04").expect("on the x = 0 wall");
+    let fluidrig_sim::scene::ProbeKind::WallPressure { axis, sign, radius, .. } = ok.probes[0].kind else {
+        panic!("a wall disc")
+    };
+    assert_eq!((axis, sign, radius), (0, 1.0, 0.02), "normal +x into the fluid, half the diameter");
+    for (probe, field, says) in [
+        ("point_m: [0.05, 0.025, 0.05]", "probes[0].point_m", "no wall"),
+        ("point_m: [0.05, 0.025, 0.15]", "probes[0].point_m", "no wall"),
+        ("point_m: [0.0, 0.0, 0.05]", "probes[0].point_m", "edge"),
+        ("point_m: [0.05, 0.025, 0.0], diameter_m: 0.06", "probes[0].diameter_m", "wider than the wall"),
+        ("point_m: [0.05, 0.025, 0.0], diameter_m: -1.0", "probes[0].diameter_m", ""),
+        ("point_m: [0.05, 0.025, .nan]", "probes[0].point_m[2]", ""),
+    ] {
+        let err = with(probe).expect_err(probe);
+        assert_eq!(err.field, field, "{probe}: {err}");
+        assert!(err.message.contains(says), "{probe}: {err}");
+    }
 }

@@ -28,7 +28,12 @@ time_stepping:
 duration_s: 0.3
 seed: 1
 probes:
-  - name: floor_pressure
+  - name: floor_load                # the floor's load per area under a 4 cm disc
+    kind: wall_pressure
+    point_m: [0.05, 0.025, 0.0]
+    diameter_m: 0.04
+    rate_hz: 50
+  - name: floor_pressure            # the particles' pressure extrapolated to the floor
     kind: pressure
     point_m: [0.05, 0.025, 0.0]
     rate_hz: 50

@@ -1,5 +1,6 @@
 //! Probes declared in the scene, sampled at their rates of simulated time.
 
+use crate::bodies::wall_sheet_offset;
 use crate::coupling::{BodyState, Coupling};
 use crate::scene::{Primitive, Probe, ProbeKind, Scene};
 use fluidrig_sph::interpolation::FluidStats;
@@ -39,6 +40,8 @@ pub struct ProbeSet {
     floor_z: Real,
     spacing: Real,
     container: ([f64; 3], [f64; 3]),
+    /// How far behind the walls' surfaces their boundary sheet lies.
+    sheet_offset: Real,
 }
 
 impl ProbeSet {
@@ -49,7 +52,9 @@ impl ProbeSet {
             .iter()
             .map(|p| {
                 let (unit, value) = match p.kind {
-                    ProbeKind::Pressure { .. } => ("Pa", ProbeValues::Scalar(Vec::new())),
+                    ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } => {
+                        ("Pa", ProbeValues::Scalar(Vec::new()))
+                    }
                     ProbeKind::WaterHeight { .. } => ("m", ProbeValues::Scalar(Vec::new())),
                     ProbeKind::SurgeFront { .. } => ("m", ProbeValues::Scalar(Vec::new())),
                     ProbeKind::FluidStats => ("record", ProbeValues::Stats(Vec::new())),
@@ -67,12 +72,17 @@ impl ProbeSet {
             floor_z: scene.container.min[2] as Real,
             spacing: scene.solver.spacing() as Real,
             container: (scene.container.min, scene.container.max),
+            sheet_offset: if scene.probes.iter().any(|p| matches!(p.kind, ProbeKind::WallPressure { .. })) {
+                wall_sheet_offset(scene) as Real
+            } else {
+                0.0
+            },
         }
     }
 
     /// Samples every probe that is due at time `t` (at most once per call).
     pub fn sample_due(&mut self, t: f64, world: &FluidWorld, coupling: Option<&Coupling>) {
-        let (floor_z, spacing, container) = (self.floor_z, self.spacing, self.container);
+        let (floor_z, spacing, container, offset) = (self.floor_z, self.spacing, self.container, self.sheet_offset);
         for s in &mut self.scheduled {
             let due = s.next as f64 / s.probe.rate_hz;
             if t + 1e-12 < due {
@@ -84,6 +94,12 @@ impl ProbeSet {
             match (&s.probe.kind, &mut s.series.value) {
                 (ProbeKind::Pressure { point }, ProbeValues::Scalar(v)) => {
                     v.push(world.pressure_at(Vec3::new(point[0] as Real, point[1] as Real, point[2] as Real)))
+                }
+                (ProbeKind::WallPressure { point, axis, sign, radius }, ProbeValues::Scalar(v)) => {
+                    let mut n = Vec3::zeros();
+                    n[*axis] = *sign as Real;
+                    let c = Vec3::new(point[0] as Real, point[1] as Real, point[2] as Real);
+                    v.push(world.wall_pressure(c, n, *radius as Real, offset, spacing))
                 }
                 (ProbeKind::WaterHeight { xy }, ProbeValues::Scalar(v)) => {
                     v.push(world.water_height_at(xy[0] as Real, xy[1] as Real, floor_z, spacing))

@@ -12,8 +12,8 @@
 //! - a pressure kappa_i (the paper's kappa_i rho0 / rho_i, in m^2/s^2) moves velocities by
 //!   v_i -= dt (sum_j (kappa_i + kappa_j) G_ij + kappa_i sum_k G_ik), which is the pressure
 //!   force -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij with p_i / rho_i^2 = kappa_i / rho0,
-//!   the boundary taking the particle's own pressure (Akinci's mirroring, as SPlisHSPlasH's
-//!   DFSPH does: the factor above assumes exactly that)
+//!   the boundary taking `boundary_pressure` times the particle's pressure (1 by
+//!   default, as SPlisHSPlasH's DFSPH; the factor above counts the multiple)
 //! - constant-density solve: rho*_i = rho_i / rho0 + dt D_i (predicted velocities), only
 //!   compression corrected: kappa_i = max(rho*_i - 1, 0) a_i / dt^2, until the mean of
 //!   max(rho*_i - 1, 0) is at most `max_density_error`, at least `min_density_iterations`
@@ -83,9 +83,14 @@ pub struct DfsphParams {
     /// a dam break but the collapsing column's front runs ahead (Martin & Moyce's front
     /// error 22 % against 7.7 %; README, "Solvers").
     pub chebyshev: f32,
-    /// A boundary sample's pressure as a multiple of the fluid particle's: 2 mirrors
-    /// it (Akinci 2012, as the WCSPH pass does: the pressure runs on to the wall), 1 is
-    /// SPlisHSPlasH's DFSPH.
+    /// A boundary sample's pressure as a multiple of the fluid particle's. 1 (the
+    /// default, SPlisHSPlasH's DFSPH) makes the boundary's push the density
+    /// constraint's own gradient: the solve's matrix is symmetric and the Jacobi
+    /// iterations converge. 2 mirrors it (Akinci 2012, as the WCSPH pass does), which
+    /// is not a gradient: the iterations diverge in a tank filled to its closed lid, and
+    /// each step pushes the fluid along the walls a little, so that a dam break's front
+    /// runs ahead the more steps it takes (Koshizuka & Oka: 2 % RMS at 1.8 ms steps,
+    /// 8 % at 1 ms, 29 % at 0.5 ms; 1.6-2.0 % at all three with 1).
     pub boundary_pressure: f32,
 }
 
@@ -100,7 +105,7 @@ impl DfsphParams {
         projected: true,
         omega: 0.5,
         chebyshev: 0.0,
-        boundary_pressure: 2.0,
+        boundary_pressure: 1.0,
     };
 }
 

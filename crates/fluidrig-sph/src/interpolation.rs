@@ -1,6 +1,7 @@
 //! Measurements of the fluid at points: pressure next to walls, water height, surge
 //! front and global statistics. They read the state and never change it.
 
+use crate::boundary_akinci2012::STATIC;
 use crate::world::{deterministic_sum, FluidWorld};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -55,6 +56,64 @@ impl FluidWorld {
         } else {
             0.0
         }
+    }
+
+    /// Mean pressure of the fluid on a disc of a static wall: the disc's centre
+    /// `centre` on the wall's inner surface, `normal` the wall's unit normal into the
+    /// fluid, `radius`; the wall's boundary sheet lies `sheet_offset` behind its
+    /// surface, its samples `spacing` apart or more.
+    ///
+    /// It is the load the solver's own pair forces put on the wall's samples, per unit
+    /// of area: sample k takes F_k = sum_i m Psi_k M_i p_i / rho_i^2 grad W(x_i - x_k),
+    /// with M_i the boundary pressure's multiple in the force on particle i (WCSPH: 2
+    /// for p >= 0 and the adhesion below; DFSPH: `boundary_pressure`, over both solves'
+    /// pressures). Weighted by a 2D cubic spline of support `radius` normalised over the
+    /// wall's plane, sum_k w_k F_k . (-n) is the mean pressure, as long as the samples
+    /// tile the wall evenly (Poisson-disk sheets do). Unlike [`Self::pressure_at`] it
+    /// does not depend on the pressure the particles touching the wall hold, which
+    /// under DFSPH's unmirrored boundary reads high (README, "Solvers"): in equilibrium
+    /// the wall carries the fluid's weight, whatever the boundary model.
+    pub fn wall_pressure(&self, centre: Vec3, normal: Vec3, radius: Real, sheet_offset: Real, spacing: Real) -> f64 {
+        let (f, b, k) = (&self.fluid, &self.boundary, &self.kernel);
+        let prm = &self.params;
+        let h2 = prm.h * prm.h;
+        let sigma2 = 40.0 / (7.0 * std::f32::consts::PI * radius * radius);
+        let dfsph = self.dfsph.as_ref().map(|d| d.params.boundary_pressure);
+        let inv_rho0 = 1.0 / prm.rho0;
+        let multiple = |i: usize| -> Real {
+            let p = f.p_rho2[i];
+            match dfsph {
+                Some(bp) => bp * (p + f.kappa_v.get(i).copied().unwrap_or(0.0) * inv_rho0),
+                None if p >= 0.0 => 2.0 * p,
+                None => prm.adhesion * p,
+            }
+        };
+        deterministic_sum(b.x.len(), |kk| {
+            if b.body[kk] != STATIC {
+                return 0.0;
+            }
+            let d = b.x[kk] - centre;
+            let depth = -d.dot(&normal);
+            if (depth - sheet_offset).abs() > 0.25 * spacing {
+                return 0.0;
+            }
+            let q = (d + normal * depth).norm() / radius;
+            if q >= 1.0 {
+                return 0.0;
+            }
+            let w = sigma2 * if q <= 0.5 { 6.0 * q * q * (q - 1.0) + 1.0 } else { 2.0 * (1.0 - q).powi(3) };
+            let mut c = 0.0f64;
+            self.grid.for_each_range(&b.x[kk], |r| {
+                for i in r {
+                    let dd = f.x[i] - b.x[kk];
+                    let r2 = dd.norm_squared();
+                    if r2 < h2 {
+                        c += (multiple(i) * k.grad(dd, r2.sqrt()).dot(&-normal)) as f64;
+                    }
+                }
+            });
+            (w * prm.mass * b.psi[kk]) as f64 * c
+        })
     }
 
     /// Free-surface height above `floor_z` at horizontal position (x, y): the top of the

@@ -132,11 +132,28 @@ impl Solver {
 /// What a probe measures.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ProbeKind {
-    Pressure { point: [f64; 3] },
-    WaterHeight { xy: [f64; 2] },
-    SurgeFront { axis: Axis, min_neighbours: u32 },
+    Pressure {
+        point: [f64; 3],
+    },
+    /// A disc on a tank wall: its centre on the wall's inner surface, the wall's normal
+    /// into the fluid (`axis` and `sign`), and its radius.
+    WallPressure {
+        point: [f64; 3],
+        axis: usize,
+        sign: f64,
+        radius: f64,
+    },
+    WaterHeight {
+        xy: [f64; 2],
+    },
+    SurgeFront {
+        axis: Axis,
+        min_neighbours: u32,
+    },
     FluidStats,
-    BodyState { body: String },
+    BodyState {
+        body: String,
+    },
 }
 
 impl ProbeKind {
@@ -144,6 +161,7 @@ impl ProbeKind {
     pub fn kind_name(&self) -> &'static str {
         match self {
             ProbeKind::Pressure { .. } => "pressure",
+            ProbeKind::WallPressure { .. } => "wall_pressure",
             ProbeKind::WaterHeight { .. } => "water_height",
             ProbeKind::SurgeFront { .. } => "surge_front",
             ProbeKind::FluidStats => "fluid_stats",

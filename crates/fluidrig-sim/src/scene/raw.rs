@@ -304,6 +304,17 @@ pub enum RawProbe {
         rate_hz: f64,
         point_m: [f64; 3],
     },
+    /// The fluid's mean pressure on a disc of a tank wall: its load over its area,
+    /// what a pressure transducer in the wall reads.
+    WallPressure {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+        /// The disc's centre, on a wall's inner surface.
+        point_m: [f64; 3],
+        /// The disc's diameter (default: twice the support radius).
+        diameter_m: Option<f64>,
+    },
     /// Free-surface height above the floor at a horizontal position.
     WaterHeight {
         name: Option<String>,
@@ -341,6 +352,7 @@ impl RawProbe {
     pub fn name_rate(&self) -> (Option<&str>, f64) {
         match self {
             RawProbe::Pressure { name, rate_hz, .. }
+            | RawProbe::WallPressure { name, rate_hz, .. }
             | RawProbe::WaterHeight { name, rate_hz, .. }
             | RawProbe::SurgeFront { name, rate_hz, .. }
             | RawProbe::FluidStats { name, rate_hz }

@@ -119,7 +119,7 @@ pub(super) fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<
         c.speed_of_sound(raw.solver.speed_of_sound_m_s, sound_factor, gravity, &container, &fluid_blocks)?;
     let time_stepping = c.time_stepping(&raw.time_stepping, &solver.method)?;
     let duration = c.positive_at_most("duration_s", raw.duration_s, limits::DURATION, "s of simulated time")?;
-    let probes = c.probes(&raw.probes, &raw.bodies, &container, tol)?;
+    let probes = c.probes(&raw.probes, &raw.bodies, &container, tol, solver.support_radius())?;
     let settle = raw.settle.as_ref().map(|st| c.settle(st)).transpose()?;
     let boundary_sampling = c.boundary_sampling(&raw.boundary_sampling)?;
     let bodies = c.bodies(&raw.bodies, &container)?;
@@ -377,14 +377,15 @@ impl Checker<'_> {
         }
     }
 
-    /// The probes: points inside the tank (within `tol`), bodies that exist, names
-    /// unique.
+    /// The probes: points inside the tank (within `tol`), wall discs on one wall (`h`:
+    /// the support radius, their default radius), bodies that exist, names unique.
     fn probes(
         &self,
         raw: &[RawProbe],
         bodies: &[RawBody],
         container: &Container,
         tol: f64,
+        h: f64,
     ) -> Result<Vec<Probe>, SceneError> {
         let mut probes: Vec<Probe> = Vec::new();
         for (i, p) in raw.iter().enumerate() {
@@ -411,6 +412,10 @@ impl Checker<'_> {
                 RawProbe::Pressure { point_m, .. } => {
                     inside("point_m", point_m, &[0, 1, 2])?;
                     ProbeKind::Pressure { point: *point_m }
+                }
+                RawProbe::WallPressure { point_m, diameter_m, .. } => {
+                    inside("point_m", point_m, &[0, 1, 2])?;
+                    self.wall_disc(&f, point_m, *diameter_m, container, tol, h)?
                 }
                 RawProbe::WaterHeight { xy_m, .. } => {
                     inside("xy_m", xy_m, &[0, 1])?;
@@ -439,6 +444,53 @@ impl Checker<'_> {
             probes.push(Probe { name, rate_hz, kind });
         }
         Ok(probes)
+    }
+
+    /// A wall disc centred at `point` (inside the tank): the one wall whose inner
+    /// surface it lies on, within 1e-6 of the tank's size (an open top is no wall), and
+    /// a diameter (default 2 h) no wider than that wall.
+    fn wall_disc(
+        &self,
+        f: &str,
+        point: &[f64; 3],
+        diameter: Option<f64>,
+        c: &Container,
+        tol: f64,
+        h: f64,
+    ) -> Result<ProbeKind, SceneError> {
+        let size = [0, 1, 2].map(|a| c.max[a] - c.min[a]);
+        let near = 1e-6 * size.iter().fold(0.0f64, |m, &x| m.max(x)) + tol;
+        let mut on = Vec::new();
+        for a in 0..3 {
+            if (point[a] - c.min[a]).abs() <= near {
+                on.push((a, 1.0));
+            }
+            if (point[a] - c.max[a]).abs() <= near && !(a == 2 && c.open_top) {
+                on.push((a, -1.0));
+            }
+        }
+        let (axis, sign) = match on[..] {
+            [one] => one,
+            [] => {
+                return Err(self.err(
+                    format!("{f}.point_m"),
+                    "lies on no wall of the tank: give a point on a wall's inner surface (the tank's min or max \
+                     along one axis; an open top is no wall)",
+                ))
+            }
+            _ => return Err(self.err(format!("{f}.point_m"), "lies on an edge of the tank: move it onto one wall")),
+        };
+        let d = match diameter {
+            Some(d) => self.positive(&format!("{f}.diameter_m"), d)?,
+            None => 2.0 * h,
+        };
+        let wall = (0..3).filter(|&b| b != axis).map(|b| size[b]).fold(f64::INFINITY, f64::min);
+        if d > wall {
+            return Err(
+                self.err(format!("{f}.diameter_m"), format!("{d} m is wider than the wall it lies on ({wall} m)"))
+            );
+        }
+        Ok(ProbeKind::WallPressure { point: *point, axis, sign, radius: 0.5 * d })
     }
 
     fn settle(&self, st: &RawSettle) -> Result<Settle, SceneError> {
