@@ -95,7 +95,8 @@ probes:
 "#;
 
 /// Momentum of fluid and body, with the impulse in flight from fluid to body (DFSPH's
-/// divergence-free solve acts on the fluid at a step's end and on the body in the next).
+/// divergence-free solve acts on the fluid at a step's end and on the body in the next,
+/// and its added-mass stabilisation passes the fluid's force on over a few steps).
 fn momentum(sim: &Simulation) -> [f64; 3] {
     let m = sim.world.params.mass as f64;
     let mut p = [0.0; 3];
@@ -107,7 +108,8 @@ fn momentum(sim: &Simulation) -> [f64; 3] {
     let c = sim.coupling.as_ref().expect("coupled");
     let rb = c.rigid.body(0);
     let (mb, vb) = (rb.mass() as f64, rb.linvel());
-    let flight = sim.world.pending_body_impulse(0);
+    let (flight, held) = (sim.world.pending_body_impulse(0), c.rigid.deferred_impulse(0));
+    let flight = [0, 1, 2].map(|a| flight[a] + held[a] as f64);
     [p[0] + mb * vb.x as f64 + flight[0], p[1] + mb * vb.y as f64 + flight[1], p[2] + mb * vb.z as f64 + flight[2]]
 }
 

@@ -79,9 +79,10 @@ pub struct DfsphParams {
     pub omega: f32,
     /// Chebyshev acceleration of the projected iterations (Wang 2015's semi-iterative
     /// scheme, as position-based dynamics uses it): the estimated spectral radius of the
-    /// Jacobi iteration, 0 for none. Off by default: at 0.9 it halves the iterations of
-    /// a dam break but the collapsing column's front runs ahead (Martin & Moyce's front
-    /// error 22 % against 7.7 %; README, "Solvers").
+    /// Jacobi iteration, 0 for none. Off by default: at 0.8 it cuts a dam break's
+    /// density iterations 1.7x (Koshizuka & Oka 23.2 to 13.6 a step, front error 1.7 %
+    /// against 1.9 %), but the settled hydrostatic tank's floor load swings to 3.1 % of
+    /// rho0 g H against 2.5 % (at 0.9 it holds 3 % low); README, "Solvers".
     pub chebyshev: f32,
     /// A boundary sample's pressure as a multiple of the fluid particle's. 1 (the
     /// default, SPlisHSPlasH's DFSPH) makes the boundary's push the density

@@ -12,7 +12,7 @@ use crate::assets::{load_robot, load_robot_text, JointKind, ShapeSource};
 use crate::bodies::sample_cached;
 use crate::budget::Budget;
 use crate::rigid::{BodyInit, ColliderShape, MassSpec, RigidWorld};
-use crate::scene::{Body, BodySource, Scene};
+use crate::scene::{Body, BodySource, Method, Scene};
 use fluidrig_sph::boundary_akinci2012::{akinci_psi, BoundarySource};
 use fluidrig_sph::kernel::CubicSpline;
 use fluidrig_sph::sampling::level_set::{LevelSet, Offset, Primitive};
@@ -99,6 +99,10 @@ pub struct Coupling {
     /// Which bodies' particles were left where they were (see
     /// [`Coupling::update_moving_boundary`]), and how much that saved.
     skip: std::sync::Mutex<Skipped>,
+    /// Whether dynamic bodies take the added-mass stabilisation
+    /// ([`RigidWorld::set_added_mass`]): under DFSPH, whose steps are long enough for
+    /// light bodies to be unstable without it.
+    added_mass: bool,
 }
 
 /// Bodies whose boundary particles [`Coupling::update_moving_boundary`] left in place.
@@ -184,7 +188,8 @@ impl Coupling {
         let mut rigid = RigidWorld::new(to_glam(scene.gravity));
         let c = &scene.container;
         rigid.add_tank(c.min, c.max, c.open_top);
-        Coupling { rigid, bodies: Vec::new(), initial_shapes: Vec::new(), skip: Default::default() }
+        let added_mass = matches!(scene.solver.method, Method::Dfsph(_));
+        Coupling { rigid, bodies: Vec::new(), initial_shapes: Vec::new(), skip: Default::default(), added_mass }
     }
 
     /// Builds the scene's bodies in rapier (with the tank as fixed colliders), URDF link
@@ -318,6 +323,9 @@ impl Coupling {
                 linvel: to_glam(b.linear_velocity),
                 angvel: to_glam(b.angular_velocity),
             })?;
+            if self.added_mass {
+                self.rigid.set_added_mass(index, rho0);
+            }
             let body_pts: Vec<Vec3> = local.iter().map(|p| to_sph(*p)).collect();
             let psi = akinci_psi(&body_pts, kernel, rho0);
             let world_pts: Vec<Vec3> = local.iter().map(|p| to_sph(pose.transform_point(*p))).collect();

@@ -8,6 +8,20 @@ use rapier3d::prelude::*;
 pub struct RigidWorld {
     pub(crate) world: PhysicsWorld,
     pub(crate) handles: Vec<RigidBodyHandle>,
+    /// Per body (as `handles`): its added-mass stabilisation, if any.
+    added: Vec<AddedMass>,
+}
+
+/// The added-mass stabilisation of one body (see [`RigidWorld::set_added_mass`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct AddedMass {
+    /// m_a / m of the body; 0 for none.
+    ratio: f32,
+    /// The body's acceleration over the last step.
+    accel: Vector,
+    /// The fluid's impulse not yet passed on to the body: the sum of F dt minus the
+    /// force applied, k m (a_last - a_first) dt (see [`RigidWorld::set_added_mass`]).
+    deferred: Vector,
 }
 
 /// The geometry of one collider.
@@ -71,7 +85,7 @@ impl RigidWorld {
     pub fn new(gravity: Vector) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = gravity;
-        RigidWorld { world, handles: Vec::new() }
+        RigidWorld { world, handles: Vec::new(), added: Vec::new() }
     }
 
     /// The tank's floor and walls (and lid) as fixed colliders 10 cm thick outside the
@@ -124,6 +138,7 @@ impl RigidWorld {
             world.colliders.insert_with_parent(col, h, &mut world.bodies);
         }
         self.handles.push(h);
+        self.added.push(AddedMass::default());
         Ok(self.handles.len() - 1)
     }
 
@@ -156,7 +171,14 @@ impl RigidWorld {
     /// down one index.
     pub fn remove_body(&mut self, index: usize) {
         let h = self.handles.remove(index);
+        self.added.remove(index);
         self.world.remove_body(h);
+    }
+
+    /// The fluid's impulse on the body at `index` that its added mass has held back so
+    /// far (zero without one): part of the momentum in flight between fluid and body.
+    pub fn deferred_impulse(&self, index: usize) -> Vector {
+        self.added[index].deferred
     }
 
     /// The body at `index`, to move it.
@@ -169,19 +191,54 @@ impl RigidWorld {
         &self.world.bodies[self.handles[index]]
     }
 
+    /// Gives the dynamic body at `index` an added mass of `rho0` times its colliders'
+    /// volume, against which the fluid's force is applied (see [`Self::step`]).
+    ///
+    /// A body lighter than the water it moves is unstable when the fluid's force is
+    /// computed with the body's velocity held and applied after it (the added-mass
+    /// instability of explicit coupling): the force answers last step's acceleration
+    /// with -m_A a, so a body of mass m < m_A overshoots by m_A / m each step. Under
+    /// WCSPH's acoustic steps the answer spreads over many steps; under DFSPH's it
+    /// comes at once. With an added mass m_a the body takes
+    /// a = (F + m g + m_a a_last) / (m + m_a), whose error shrinks by
+    /// (m_a - m_A) / (m + m_a) a step: stable for m_a > (m_A - m) / 2, exact in one step
+    /// at m_a = m_A (a translating box's m_A is 0.6 to 1 times the water it displaces,
+    /// more beside a wall). In steady motion a_last = a and it is Newton's law; over a
+    /// run the impulse the body receives differs from the fluid's by
+    /// m_a dt (a_first - a_last).
+    pub fn set_added_mass(&mut self, index: usize, rho0: f32) {
+        let rb = &self.world.bodies[self.handles[index]];
+        let volume: f32 = rb.colliders().iter().map(|c| self.world.colliders[*c].volume()).sum();
+        if rb.is_dynamic() && rb.mass() > 0.0 && volume.is_finite() {
+            self.added[index].ratio = rho0 * volume / rb.mass();
+        }
+    }
+
     /// Applies `forces` (force, torque about the centre of mass, per body) for one step
-    /// of `dt`, then steps the world.
+    /// of `dt`, then steps the world. A body with an added mass
+    /// ([`Self::set_added_mass`]) takes the force (F + k m (a_last - g)) / (1 + k),
+    /// k = m_a / m, which gives it the acceleration above.
     pub fn step(&mut self, dt: f32, forces: &[(Vector, Vector)]) {
-        for (h, (f, t)) in self.handles.iter().zip(forces) {
+        let g = self.world.gravity;
+        for ((h, (f, t)), am) in self.handles.iter().zip(forces).zip(&mut self.added) {
             let rb = &mut self.world.bodies[*h];
             rb.reset_forces(false);
             rb.reset_torques(false);
             if rb.is_dynamic() {
-                rb.add_force(*f, true);
+                let k = am.ratio;
+                let applied = if k > 0.0 { (*f + k * rb.mass() * (am.accel - g)) / (1.0 + k) } else { *f };
+                am.deferred += (*f - applied) * dt;
+                rb.add_force(applied, true);
                 rb.add_torque(*t, true);
             }
         }
+        let before: Vec<Vector> = self.handles.iter().map(|h| self.world.bodies[*h].linvel()).collect();
         self.world.integration_parameters.dt = dt;
         self.world.step();
+        for ((h, am), v0) in self.handles.iter().zip(&mut self.added).zip(before) {
+            if am.ratio > 0.0 {
+                am.accel = (self.world.bodies[*h].linvel() - v0) / dt;
+            }
+        }
     }
 }

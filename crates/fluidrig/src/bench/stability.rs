@@ -52,24 +52,24 @@ pub struct StabilityResult {
     pub(crate) case: String,
     pub(crate) description: String,
     pub(crate) meant_stable: bool,
-    pub completed: bool,
-    pub error: Option<String>,
+    pub(crate) completed: bool,
+    pub(crate) error: Option<String>,
     pub(crate) steps: u64,
     pub(crate) simulated_s: f64,
     pub(crate) wall_s: f64,
     pub(crate) fluid_particles: usize,
-    pub max_compression: f64,
+    pub(crate) max_compression: f64,
     pub(crate) energy_start_j: f64,
     pub(crate) energy_max_j: f64,
     pub(crate) energy_end_j: f64,
     /// (end - start) / start.
     pub(crate) energy_drift: f64,
     pub(crate) max_speed_end_m_s: f64,
-    pub nan_count: usize,
-    pub escaped: u64,
+    pub(crate) nan_count: usize,
+    pub(crate) escaped: u64,
     pub(crate) dt_reductions: u64,
     /// Whether the outcome is the one the case expects.
-    pub as_expected: bool,
+    pub(crate) as_expected: bool,
 }
 
 fn cases(quick: bool) -> Vec<Case> {
@@ -231,12 +231,6 @@ fn run_case(case: &Case, method: Method) -> anyhow::Result<StabilityResult> {
         dt_reductions: sim.dt_stats.reductions,
         as_expected,
     })
-}
-
-/// Runs the one case of the suite named `name` with `method` (as `stability` would).
-pub fn stress_case(name: &str, quick: bool, method: Method) -> anyhow::Result<StabilityResult> {
-    let case = cases(quick).into_iter().find(|c| c.name == name).with_context(|| format!("no stress case {name}"))?;
-    run_case(&case, method)
 }
 
 /// Runs the suite with `method`, prints a table and writes `stability.json` and
