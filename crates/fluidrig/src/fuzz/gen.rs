@@ -378,7 +378,19 @@ fn body(g: &mut Gen, k: i64) -> Value {
 fn probe(g: &mut Gen, bodies: &[String]) -> Value {
     let rate = ("rate_hz", f(g.num(100.0)));
     match g.int(0, if bodies.is_empty() { 3 } else { 4 }) {
-        0 => map(vec![("kind", Value::from("pressure")), rate, ("point_m", seq3(g.num3([0.05, 0.05, 0.01])))]),
+        0 if g.chance(1, 2) => {
+            map(vec![("kind", Value::from("pressure")), rate, ("point_m", seq3(g.num3([0.05, 0.05, 0.01])))])
+        }
+        0 => {
+            // On the floor, mostly; off every wall, on an edge or too wide when it goes wrong.
+            let z = g.or_bad(0.0, &[0.01, -1e-3, f64::NAN]);
+            let point = [g.num(0.05), g.num(0.05), z];
+            let mut m = vec![("kind", Value::from("wall_pressure")), rate, ("point_m", seq3(point))];
+            if g.chance(1, 2) {
+                m.push(("diameter_m", f(g.num(0.02))));
+            }
+            map(m)
+        }
         1 => map(vec![
             ("kind", Value::from("water_height")),
             rate,
