@@ -84,8 +84,7 @@ impl FluidWorld {
             let p = f.p_rho2[i];
             match dfsph {
                 Some(bp) => bp * (p + f.kappa_v.get(i).copied().unwrap_or(0.0) * inv_rho0),
-                None if p >= 0.0 => 2.0 * p,
-                None => prm.adhesion * p,
+                None => prm.boundary_kappa(p),
             }
         };
         deterministic_sum(b.x.len(), |kk| {

@@ -59,6 +59,17 @@ impl WcsphParams {
         self.stiffness() * (s3 * s3 * s - 1.0)
     }
 
+    /// The boundary's share of a particle's p / rho^2 in its pressure force (Akinci's
+    /// kappa): mirrored (2) for p >= 0, the scene's adhesion below.
+    #[inline(always)]
+    pub fn boundary_kappa(&self, p_rho2: f32) -> f32 {
+        if p_rho2 >= 0.0 {
+            2.0 * p_rho2
+        } else {
+            self.adhesion * p_rho2
+        }
+    }
+
     /// Pressure between fluid particles: clamped to 0 unless tension is on.
     #[inline(always)]
     pub fn fluid_pressure(&self, p: f32) -> f32 {
@@ -160,7 +171,7 @@ pub fn compute_accelerations(f: &mut FluidParticles, w: ForceInputs) -> Vec<[V64
                     let p_raw = p_rho2[i];
                     let pi = prm.fluid_pressure(p_raw);
                     let (mut a, mut div) = ff.terms(blk.fluid_of(l), i, pi, wide);
-                    let kappa_p = if p_raw >= 0.0 { 2.0 * p_raw } else { prm.adhesion * p_raw };
+                    let kappa_p = prm.boundary_kappa(p_raw);
                     let nu_b = prm.friction * h * c / (2.0 * rhoi);
                     for &kk in blk.bnd_of(l) {
                         let kk = kk as usize;
