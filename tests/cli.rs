@@ -306,3 +306,22 @@ fn issue_22_max_memory_sets_the_budget() {
         assert!(err.contains("--max-memory: must be a positive number of GiB"), "{bad}: {err}");
     }
 }
+
+#[test]
+fn issue_21_a_middleware_the_node_cannot_serve_is_refused_at_start() {
+    // In a private network namespace all the same: were the check to fail, the node
+    // would start DDS.
+    let scene = repo_path("config/scenes/ros_test_tank.yaml");
+    for (rmw, needle) in [("rmw_zenoh_cpp", "Zenoh"), ("rmw_nonesuch", "rmw_cyclonedds_cpp")] {
+        let out = std::process::Command::new("bash")
+            .arg(repo_path("tests/ros/in_netns.sh"))
+            .args([env!("CARGO_BIN_EXE_fluidrig"), "run"])
+            .arg(&scene)
+            .env("RMW_IMPLEMENTATION", rmw)
+            .output()
+            .expect("bash runs tests/ros/in_netns.sh");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{rmw}: exits 2; stderr: {err}");
+        assert!(err.contains(rmw) && err.contains(needle), "{rmw}: the message says why: {err}");
+    }
+}

@@ -5,6 +5,7 @@
   ros__parameters:
     scene: config/scenes/dam_break_floating_body_dfsph.yaml  # read at start; set it to load another scene
     publish_rate: 30.0          # frames per simulated second
+    clock_rate: 100.0           # /clock messages per simulated second (every step when steps are longer)
     point_fields: [speed]       # extra float32 fields after x, y, z: speed, pressure, density
     reliability: reliable       # or best_effort (start only)
     max_points: 100000          # points per PointCloud2 message

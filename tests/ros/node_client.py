@@ -23,7 +23,9 @@ from geometry_msgs.msg import PoseArray
 from tf2_msgs.msg import TFMessage
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Empty, SetBool
-from rcl_interfaces.srv import ListParameters, GetParameters, SetParameters
+from rcl_interfaces.srv import (
+    DescribeParameters, GetParameters, ListParameters, SetParameters, SetParametersAtomically,
+)
 from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
 from simulation_interfaces.srv import (
     DeleteEntity, GetEntities, GetEntityState, GetSimulationState, GetSimulatorFeatures,
@@ -72,8 +74,14 @@ class Client(Node):
                         ("reset_simulation", ResetSimulation), ("step_simulation", StepSimulation),
                         ("get_simulation_state", GetSimulationState), ("set_simulation_state", SetSimulationState),
                         ("reset", Empty), ("pause", SetBool), ("list_parameters", ListParameters),
-                        ("get_parameters", GetParameters), ("set_parameters", SetParameters)]:
+                        ("get_parameters", GetParameters), ("set_parameters", SetParameters),
+                        ("set_parameters_atomically", SetParametersAtomically),
+                        ("describe_parameters", DescribeParameters)]:
             self.cli[name] = self.create_client(t, f"{self.prefix}/{name}")
+
+    def timer_fired(self):
+        with self.timer.lock:
+            return list(self.timer.fired)
 
     def add(self, lst, m):
         with self.lock:
@@ -97,6 +105,21 @@ class Client(Node):
                 return r
             time.sleep(0.02)
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+class SimTimer(Node):
+    """A node on simulated time (use_sim_time) with a 50 Hz timer: the simulated times
+    it fired at."""
+
+    def __init__(self):
+        super().__init__("fluidrig_sim_timer", parameter_overrides=[Parameter("use_sim_time", value=True)])
+        self.lock = threading.Lock()
+        self.fired = []
+        self.create_timer(0.02, self.fire)
+
+    def fire(self):
+        with self.lock:
+            self.fired.append(self.get_clock().now().nanoseconds * 1e-9)
 
 
 def xyz(cloud):
@@ -123,9 +146,9 @@ def main_full(c, n_fluid, dt):
     check(types["/rigid/poses"] == ["geometry_msgs/msg/PoseArray"], f"/rigid/poses type {types['/rigid/poses']}")
     check(types["/tf"] == ["tf2_msgs/msg/TFMessage"], f"/tf type {types['/tf']}")
     check(types["/tf_static"] == ["tf2_msgs/msg/TFMessage"], f"/tf_static type {types['/tf_static']}")
-    # ros2-client's spinner also subscribes to /clock as builtin_interfaces/msg/Time (a
-    # known quirk of ros2-client 0.12); the node's own publisher is rosgraph_msgs/Clock.
-    check("rosgraph_msgs/msg/Clock" in types["/clock"], f"/clock carries rosgraph_msgs/msg/Clock: {types['/clock']}")
+    # One type (issue 21): the node runs no ros2-client spinner, whose /clock reader is
+    # builtin_interfaces/msg/Time.
+    check(types["/clock"] == ["rosgraph_msgs/msg/Clock"], f"/clock has the one type rosgraph_msgs/msg/Clock: {types['/clock']}")
     pubs = c.get_publishers_info_by_topic("/clock")
     check(all(p.topic_type == "rosgraph_msgs/msg/Clock" for p in pubs) and len(pubs) == 1,
           f"/clock has one publisher, of rosgraph_msgs/msg/Clock: {[p.topic_type for p in pubs]}")
@@ -162,6 +185,8 @@ def main_full(c, n_fluid, dt):
 
     # --- clock monotonic, cloud stamps among clock stamps
     c.wait_for("clock messages", lambda: len(c.clock) > 5)
+    with c.timer.lock:
+        c.timer.fired.clear()
     with c.lock:
         clocks = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in c.clock]
         cloud_stamps = [stamp(m.header) for _, m in c.clouds]
@@ -169,6 +194,13 @@ def main_full(c, n_fluid, dt):
     clock_set = set(round(x, 9) for x in clocks)
     matched = sum(round(s, 9) in clock_set for s in cloud_stamps)
     check(matched >= len(cloud_stamps) - 2, f"cloud stamps are /clock times ({matched} of {len(cloud_stamps)})")
+    # /clock ticks 100 times a simulated second (clock_rate), so a sim-time timer at
+    # 50 Hz fires 50 times a simulated second; 10 % allows a missed or late tick at the
+    # ends of a 1 s window.
+    window = c.wait_for("1 simulated second of sim-time timer firings",
+                        lambda: (lambda f: f if len(f) > 2 and f[-1] - f[0] >= 1.0 else None)(c.timer_fired()), timeout=90.0)
+    rate = (len(window) - 1) / (window[-1] - window[0])
+    check(abs(rate - 50.0) <= 5.0, f"a 50 Hz sim-time timer fires {rate:.1f} times a simulated second ({len(window)} firings)")
 
     # --- poses and TF
     pa = c.wait_for("poses", lambda: c.poses[-1][1] if c.poses else None)
@@ -353,7 +385,7 @@ def main_full(c, n_fluid, dt):
 
     # --- parameters
     names = c.call("list_parameters", ListParameters.Request()).result.names
-    for n in ["scene", "publish_rate", "point_fields", "reliability", "max_points", "oversize", "real_time_factor",
+    for n in ["scene", "publish_rate", "clock_rate", "point_fields", "reliability", "max_points", "oversize", "real_time_factor",
               "start_paused", "world_frame", "max_memory_gib", "spawn_roots"]:
         check(n in names, f"parameter {n} listed")
     vals = c.call("get_parameters", GetParameters.Request(names=["publish_rate", "point_fields", "reliability"])).values
@@ -375,6 +407,20 @@ def main_full(c, n_fluid, dt):
         reasons.append(res[0].reason.replace(path, "PATH"))
         check(not res[0].successful and "refused" in res[0].reason, f"scene {path} refused: {res[0].reason}")
     check(reasons[0] == reasons[1], "a scene outside the roots is refused alike whether or not it exists")
+    # The node serves the parameter services itself (no ros2-client spinner): all or none.
+    res = c.call("set_parameters_atomically", SetParametersAtomically.Request(parameters=[
+        Parameter("clock_rate", value=200.0).to_parameter_msg(), Parameter("max_points", value=-3).to_parameter_msg()])).result
+    check(not res.successful and "max_points" in res.reason, f"atomically with one bad value refused: {res.reason}")
+    vals = c.call("get_parameters", GetParameters.Request(names=["clock_rate"])).values
+    check(vals[0].double_value == 100.0, f"... and clock_rate kept 100: {vals[0].double_value}")
+    res = c.call("set_parameters_atomically", SetParametersAtomically.Request(parameters=[
+        Parameter("clock_rate", value=200.0).to_parameter_msg(), Parameter("max_points", value=50000).to_parameter_msg()])).result
+    check(res.successful, f"atomically with good values: {res.reason}")
+    vals = c.call("get_parameters", GetParameters.Request(names=["clock_rate", "max_points"])).values
+    check(vals[0].double_value == 200.0 and vals[1].integer_value == 50000, "both set")
+    d = c.call("describe_parameters", DescribeParameters.Request(names=["publish_rate", "nope"])).descriptors
+    check(d[0].name == "publish_rate" and d[0].type == 3 and d[1].type == 0,
+          f"describe: publish_rate a double, nope not set: {d[0].type} {d[1].type}")
     res = c.call("set_parameters", SetParameters.Request(parameters=[Parameter("point_fields", value=["pressure", "density"]).to_parameter_msg()])).results
     check(res[0].successful, "set point_fields pressure, density")
     t_set = time.monotonic()
@@ -410,6 +456,8 @@ if __name__ == "__main__":
         c = Client(ns=sys.argv[2], node=sys.argv[3])
     ex = MultiThreadedExecutor(num_threads=2)
     ex.add_node(c)
+    c.timer = SimTimer()
+    ex.add_node(c.timer)
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
     code = 1

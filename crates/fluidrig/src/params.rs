@@ -39,6 +39,8 @@ pub enum ParamError {
 pub struct Config {
     pub scene: PathBuf,
     pub(crate) publish_rate: f64,
+    /// `/clock` ticks per simulated second (each step when steps are longer).
+    pub(crate) clock_rate: f64,
     pub(crate) point_fields: Vec<Extra>,
     pub(crate) best_effort: bool,
     pub(crate) max_points: usize,
@@ -54,9 +56,10 @@ pub struct Config {
 }
 
 /// Parameter names, in the order they are declared.
-pub const PARAMETERS: [&str; 11] = [
+pub const PARAMETERS: [&str; 12] = [
     "scene",
     "publish_rate",
+    "clock_rate",
     "point_fields",
     "reliability",
     "max_points",
@@ -86,6 +89,7 @@ impl Config {
         Config {
             scene,
             publish_rate: 30.0,
+            clock_rate: 100.0,
             point_fields: vec![Extra::Speed],
             best_effort: false,
             max_points: 100_000,
@@ -109,6 +113,10 @@ impl Config {
             "publish_rate" => match as_f64(v) {
                 Some(r) if r.is_finite() && r > 0.0 && r <= 10_000.0 => self.publish_rate = r,
                 _ => return bad("frames per simulated second in (0, 10000]"),
+            },
+            "clock_rate" => match as_f64(v) {
+                Some(r) if r.is_finite() && r > 0.0 && r <= 100_000.0 => self.clock_rate = r,
+                _ => return bad("/clock messages per simulated second in (0, 100000]"),
             },
             "point_fields" => {
                 let names: Vec<String> = match v {
@@ -183,6 +191,7 @@ impl Config {
         match name {
             "scene" => ParamValue::String(self.scene.display().to_string()),
             "publish_rate" => ParamValue::Double(self.publish_rate),
+            "clock_rate" => ParamValue::Double(self.clock_rate),
             "point_fields" => ParamValue::StringArray(self.point_fields.iter().map(|e| e.name().to_string()).collect()),
             "reliability" => ParamValue::String(if self.best_effort { "best_effort" } else { "reliable" }.into()),
             "max_points" => ParamValue::Integer(self.max_points as i64),

@@ -104,6 +104,14 @@ pub struct Physics {
     /// For the throughput benchmark: while not playing, offer the current frame again
     /// this many times per wall second.
     pub(crate) republish_hz: Option<f64>,
+    /// Where the simulated time goes for `/clock`: every 1 / `clock_rate` simulated
+    /// seconds (every step when steps are longer) and at every frame, never twice the
+    /// same time in a row (none while paused). Ticks the ROS side has not taken are
+    /// dropped, never queued without bound.
+    pub(crate) clock: Option<async_channel::Sender<f64>>,
+    /// The next `/clock` tick and the last time sent.
+    next_clock: f64,
+    last_clock: Option<f64>,
     /// Where frames are recorded (`run --record`).
     pub(crate) recorder: Option<crate::record::Recorder>,
     /// Why the recording stopped (a full disk), if it did: logged once, and said by
@@ -152,6 +160,9 @@ impl Physics {
             dropped: Arc::new(AtomicU64::new(0)),
             offered: Arc::new(AtomicU64::new(0)),
             republish_hz: None,
+            clock: None,
+            next_clock: t,
+            last_clock: None,
             recorder: None,
             recording_error: None,
             stepping: None,
@@ -218,10 +229,28 @@ impl Physics {
         self.publish();
     }
 
+    /// Sends the simulated time to `/clock` when a tick is due (or `now`, for a
+    /// frame), unless that time was the last one sent.
+    fn tick_clock(&mut self, now: bool) {
+        let t = self.sim.t;
+        let Some(clock) = &self.clock else { return };
+        if !(now || frame_due(t, self.next_clock, self.config.clock_rate)) || self.last_clock == Some(t) {
+            return;
+        }
+        if let Err(async_channel::TrySendError::Closed(_)) = clock.try_send(t) {
+            self.quit = true;
+        }
+        self.last_clock = Some(t);
+        self.next_clock = next_frame_time(t, self.config.clock_rate);
+    }
+
     /// One step; a blow-up pauses the run and is kept in `last_error`.
     pub fn step(&mut self) -> Result<(), SimError> {
         match self.sim.step(f64::INFINITY) {
-            Ok(_) => Ok(()),
+            Ok(_) => {
+                self.tick_clock(false);
+                Ok(())
+            }
             Err(e) => {
                 self.last_error = Some(e.to_string());
                 self.state = RunState::Paused;
@@ -230,8 +259,10 @@ impl Physics {
         }
     }
 
-    /// Builds a frame of the current state and offers it to the ROS side.
+    /// Builds a frame of the current state and offers it to the ROS side (with a
+    /// `/clock` tick at its time).
     pub fn publish(&mut self) {
+        self.tick_clock(true);
         let clouds = self.want_cloud.load(Ordering::Relaxed) || self.recorder.is_some();
         let fields = clouds.then_some(self.config.point_fields.as_slice());
         let frame = Frame {

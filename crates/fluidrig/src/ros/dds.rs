@@ -4,7 +4,7 @@
 use crate::error::input_error;
 use crate::msgs::topics::Qos;
 use anyhow::anyhow;
-use ros2_client::{Context, MessageTypeName, Name, Publisher};
+use ros2_client::{Context, MessageTypeName, Name, Publisher, ServiceMapping};
 
 /// The ros2-client profile of a publisher's QoS.
 pub fn qos_profile(q: &Qos) -> ros2_client::QosProfile {
@@ -57,4 +57,49 @@ pub fn create_publisher<M: serde::Serialize>(
     let q = qos_profile(&qos);
     let t = node.create_topic(&n, MessageTypeName::new(pkg, ty), &q).map_err(|e| anyhow!("topic {name}: {e:?}"))?;
     node.create_publisher::<M>(&t, Some(q)).map_err(|e| anyhow!("publisher {name}: {e:?}"))
+}
+
+/// How services map onto DDS topics, from `RMW_IMPLEMENTATION` as ROS 2 reads it
+/// (unset: Fast DDS, ROS 2's default), or why this middleware cannot be served.
+pub fn service_mapping() -> anyhow::Result<(ServiceMapping, String)> {
+    let rmw = std::env::var("RMW_IMPLEMENTATION").unwrap_or_default();
+    mapping_for(rmw.trim()).map_err(input_error)
+}
+
+/// The service mapping of ROS 2 middleware `rmw` ("" for the default).
+pub fn mapping_for(rmw: &str) -> Result<(ServiceMapping, String), String> {
+    match rmw {
+        "" => Ok((ServiceMapping::Enhanced, "rmw_fastrtps_cpp (the default)".into())),
+        "rmw_fastrtps_cpp" | "rmw_fastrtps_dynamic_cpp" => Ok((ServiceMapping::Enhanced, rmw.into())),
+        "rmw_cyclonedds_cpp" => Ok((ServiceMapping::Cyclone, rmw.into())),
+        "rmw_connextdds" => Ok((
+            ServiceMapping::Enhanced,
+            "rmw_connextdds (its peers need RMW_CONNEXT_REQUEST_REPLY_MAPPING=extended)".into(),
+        )),
+        "rmw_zenoh_cpp" => Err("RMW_IMPLEMENTATION=rmw_zenoh_cpp: fluidrig speaks DDS (RustDDS), and Zenoh \
+             peers do not see DDS participants; run the other nodes on rmw_fastrtps_cpp or rmw_cyclonedds_cpp, \
+             or bridge with zenoh-bridge-ros2dds"
+            .into()),
+        other => Err(format!(
+            "RMW_IMPLEMENTATION={other}: not a middleware fluidrig can serve; it speaks DDS with the service \
+             mappings of rmw_fastrtps_cpp, rmw_fastrtps_dynamic_cpp, rmw_cyclonedds_cpp and rmw_connextdds"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mapping_for;
+    use ros2_client::ServiceMapping;
+
+    #[test]
+    fn the_service_mapping_follows_rmw_implementation() {
+        assert_eq!(mapping_for("").map(|m| m.0), Ok(ServiceMapping::Enhanced));
+        assert_eq!(mapping_for("rmw_fastrtps_cpp").map(|m| m.0), Ok(ServiceMapping::Enhanced));
+        assert_eq!(mapping_for("rmw_cyclonedds_cpp").map(|m| m.0), Ok(ServiceMapping::Cyclone));
+        let zenoh = mapping_for("rmw_zenoh_cpp").unwrap_err();
+        assert!(zenoh.contains("rmw_zenoh_cpp") && zenoh.contains("DDS"), "{zenoh}");
+        let other = mapping_for("rmw_foo").unwrap_err();
+        assert!(other.contains("rmw_foo") && other.contains("rmw_cyclonedds_cpp"), "{other}");
+    }
 }

@@ -3,16 +3,18 @@
 //! the physics thread ([`crate::app`]).
 //!
 //! Two threads. The physics thread owns the simulation and never waits on ROS. This
-//! thread runs ros2-client's spinner (discovery, parameter services) and everything else
-//! as async tasks on one executor: it publishes the frames the physics thread hands
-//! over (messages made here from their snapshots), and turns service calls and
-//! parameter changes into commands for the physics thread, answering each call with
-//! the command's answer.
+//! thread runs everything else as async tasks on one executor: the parameter services
+//! ([`super::spin`]: no ros2-client spinner, whose `/clock` reader would give the topic
+//! a second type), `/clock` from the physics thread's ticks, the frames the physics
+//! thread hands over (messages made here from their snapshots), and service calls and
+//! parameter changes turned into commands for the physics thread, each call answered
+//! with the command's answer.
 
 use super::args::RosArgs;
 use super::dds::ros_context;
 use super::publishers::Publishers;
 use super::services::{Servers, Services};
+use super::spin::ParameterServers;
 use crate::app::command::{self, Command, Handle};
 use crate::app::{Frame, Physics, RunState};
 use crate::error::input_error;
@@ -99,6 +101,7 @@ pub fn run(
     let node_name = ros.node_name.clone().unwrap_or_else(|| NODE_NAME.to_string());
     let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
     let config = configure(&ros, scene_arg, max_memory)?;
+    let (mapping, rmw) = super::dds::service_mapping()?;
     let scene = Scene::load(&config.scene)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -115,25 +118,26 @@ pub fn run(
 
     let (ctx, domain) = ros_context()?;
     let (param_tx, param_rx) = async_channel::unbounded::<(String, ParamValue)>();
+    let (options, checker) = super::params::declare(&config, param_tx);
     let mut node = ctx
-        .new_node(
-            NodeName::new(&namespace, &node_name).map_err(|e| input_error(format!("node name: {e:?}")))?,
-            super::params::declare(&config, param_tx),
-        )
+        .new_node(NodeName::new(&namespace, &node_name).map_err(|e| input_error(format!("node name: {e:?}")))?, options)
         .map_err(|e| anyhow!("cannot create the node: {e:?}"))?;
     let name_of = |rel: &str| -> anyhow::Result<Name> {
         let full = ros.resolve(rel, &node_name);
         Name::parse(&full).map_err(|e| anyhow!("topic or service name `{full}`: {e:?}"))
     };
     let publishers = Publishers::create(&mut node, &ros, &node_name, config.best_effort)?;
-    let servers = Servers::create(&mut node, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
-    let spinner = node.spinner().map_err(|e| anyhow!("cannot start the node's spinner: {e:?}"))?;
+    let servers = Servers::create(&mut node, mapping, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
+    let parameter_servers = ParameterServers::create(&mut node, mapping)?;
 
     let (frames_tx, frames_rx) = async_channel::bounded::<Frame>(2);
+    // Ticks wait here while the ROS side is busy: 0.64 s of simulated time at 100 Hz.
+    let (clock_tx, clock_rx) = async_channel::bounded::<f64>(64);
     let want_cloud = Arc::new(AtomicBool::new(false));
     let state = if config.start_paused { RunState::Paused } else { RunState::Playing };
     let mut physics = Physics::new(sim, scene, state, config.clone(), frames_tx, want_cloud.clone());
     physics.republish_hz = republish_hz;
+    physics.clock = Some(clock_tx);
     if let Some(r) = record {
         let names = Topic::ALL.iter().map(|t| ros.resolve(t.name(), &node_name)).collect();
         physics.recorder = Some(start_recorder(r, &config, names, &node)?);
@@ -155,7 +159,7 @@ pub fn run(
         .context("cannot install the SIGINT/SIGTERM handler")?;
     }
     eprintln!(
-        "fluidrig: node {} on ROS domain {domain}; {}",
+        "fluidrig: node {} on ROS domain {domain} ({rmw} service mapping); {}",
         node.fully_qualified_name(),
         if config.start_paused { "paused" } else { "playing" }
     );
@@ -169,10 +173,16 @@ pub fn run(
             clouds_sent.fetch_add(publishers.publish(&node, &f, &want_cloud), Ordering::Relaxed);
         }
     };
+    let clock_task = async {
+        while let Ok(t) = clock_rx.recv().await {
+            publishers.publish_clock(t);
+        }
+    };
     let params_task = apply_parameters(&handle, param_rx, &world);
     let why = futures::executor::block_on(async {
         futures::select! {
-            r = spinner.spin().fuse() => format!("the spinner stopped ({r:?})"),
+            _ = parameter_servers.serve(&node, &checker).fuse() => "parameter services closed".to_string(),
+            _ = clock_task.fuse() => "the physics thread stopped".to_string(),
             why = stop_rx.recv().fuse() => why.unwrap_or("stop").to_string(),
             _ = frames_task.fuse() => "the physics thread stopped".to_string(),
             _ = params_task.fuse() => "parameters closed".to_string(),

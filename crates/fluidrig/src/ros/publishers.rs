@@ -4,7 +4,7 @@
 use super::args::RosArgs;
 use super::dds::create_publisher;
 use crate::app::Frame;
-use crate::msgs::cloud::PointCloud2;
+use crate::msgs::cloud::{PointCloud2, Time};
 use crate::msgs::topics::{FrameMessages, Qos, Topic};
 use crate::msgs::{Clock, PoseArray, TfMessage};
 use ros2_client::{Node, Publisher};
@@ -17,6 +17,9 @@ pub struct Publishers {
     tf: Publisher<TfMessage>,
     tf_static: Publisher<TfMessage>,
     clock: Publisher<Clock>,
+    /// The cloud's topic, resolved: whether it has subscribers is read from DDS
+    /// discovery (the node runs no ros2-client spinner to count matched readers).
+    cloud_topic: String,
     /// Clouds the writer would not take (a reliable subscriber that stopped reading).
     cloud_failures: AtomicU64,
 }
@@ -26,8 +29,8 @@ impl Publishers {
         let make = |t: Topic| -> (String, (&'static str, &'static str), Qos) {
             (ros.resolve(t.name(), node_name), t.type_parts(), t.qos(best_effort))
         };
-        let (n, ty, q) = make(Topic::Cloud);
-        let cloud = create_publisher(node, &n, ty, q)?;
+        let (cloud_topic, ty, q) = make(Topic::Cloud);
+        let cloud = create_publisher(node, &cloud_topic, ty, q)?;
         let (n, ty, q) = make(Topic::Poses);
         let poses = create_publisher(node, &n, ty, q)?;
         let (n, ty, q) = make(Topic::Tf);
@@ -36,13 +39,13 @@ impl Publishers {
         let tf_static = create_publisher(node, &n, ty, q)?;
         let (n, ty, q) = make(Topic::Clock);
         let clock = create_publisher(node, &n, ty, q)?;
-        Ok(Publishers { cloud, poses, tf, tf_static, clock, cloud_failures: AtomicU64::new(0) })
+        Ok(Publishers { cloud, poses, tf, tf_static, clock, cloud_topic, cloud_failures: AtomicU64::new(0) })
     }
 
     /// Publishes one frame; its clouds are packed only when someone subscribes to them.
     /// Returns the clouds sent.
     pub fn publish(&self, node: &Node, f: &Frame, want_cloud: &AtomicBool) -> u64 {
-        let subscribed = self.cloud.get_subscription_count(node) > 0;
+        let subscribed = node.subscription_count(&self.cloud_topic) > 0;
         want_cloud.store(subscribed, Ordering::Relaxed);
         let m = FrameMessages::of(&f.snapshot, subscribed.then_some(&f.layout), &f.layout.frame_id, f.bodies_changed);
         let mut sent = 0;
@@ -66,7 +69,11 @@ impl Publishers {
         if let Some(tf) = m.tf_static {
             let _ = self.tf_static.publish(tf);
         }
-        let _ = self.clock.publish(m.clock);
         sent
+    }
+
+    /// Publishes simulated time `t` on `/clock`.
+    pub fn publish_clock(&self, t: f64) {
+        let _ = self.clock.publish(Clock { clock: Time::from_secs(t) });
     }
 }

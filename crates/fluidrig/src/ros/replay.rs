@@ -196,11 +196,8 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
         let name = ros.resolve(clock.name(), &node_name);
         Some(create_publisher::<Clock>(&mut node, &name, clock.type_parts(), clock.qos(false))?)
     };
-    let spinner = node.spinner().map_err(|e| anyhow!("cannot start the node's spinner: {e:?}"))?;
-    std::thread::Builder::new()
-        .name("spinner".into())
-        .spawn(move || futures::executor::block_on(spinner.spin()))
-        .context("cannot start the spinner thread")?;
+    // No ros2-client spinner: it would add a `builtin_interfaces/Time` reader to `/clock`
+    // (see `super::spin`); the replaying node serves no parameters.
 
     let stop = Arc::new(AtomicBool::new(false));
     {

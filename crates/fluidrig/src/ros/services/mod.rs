@@ -64,40 +64,36 @@ impl Servers {
     /// Creates every server; `name_of` resolves `~/NAME` with the node's remappings.
     pub fn create(
         node: &mut Node,
+        mapping: ServiceMapping,
         qos: &QosProfile,
         name_of: impl Fn(&str) -> anyhow::Result<Name>,
     ) -> anyhow::Result<Servers> {
         fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
             node: &mut Node,
+            mapping: ServiceMapping,
             qos: &QosProfile,
             name: anyhow::Result<Name>,
             (pkg, ty): (&str, &str),
         ) -> anyhow::Result<Server<Req, Resp>> {
             let name = name?;
-            node.create_server::<Req, Resp>(
-                ServiceMapping::Enhanced,
-                &name,
-                &ServiceTypeName::new(pkg, ty),
-                qos.clone(),
-                qos.clone(),
-            )
-            .map_err(|e| anyhow::anyhow!("service {name}: {e:?}"))
+            node.create_server::<Req, Resp>(mapping, &name, &ServiceTypeName::new(pkg, ty), qos.clone(), qos.clone())
+                .map_err(|e| anyhow::anyhow!("service {name}: {e:?}"))
         }
         const SI: &str = "simulation_interfaces";
         let n = |s: &str| name_of(&format!("~/{s}"));
         Ok(Servers {
-            features: server(node, qos, n("get_simulator_features"), (SI, "GetSimulatorFeatures"))?,
-            spawn: server(node, qos, n("spawn_entity"), (SI, "SpawnEntity"))?,
-            delete: server(node, qos, n("delete_entity"), (SI, "DeleteEntity"))?,
-            entities: server(node, qos, n("get_entities"), (SI, "GetEntities"))?,
-            get_state: server(node, qos, n("get_entity_state"), (SI, "GetEntityState"))?,
-            set_state: server(node, qos, n("set_entity_state"), (SI, "SetEntityState"))?,
-            reset_sim: server(node, qos, n("reset_simulation"), (SI, "ResetSimulation"))?,
-            step: server(node, qos, n("step_simulation"), (SI, "StepSimulation"))?,
-            get_sim: server(node, qos, n("get_simulation_state"), (SI, "GetSimulationState"))?,
-            set_sim: server(node, qos, n("set_simulation_state"), (SI, "SetSimulationState"))?,
-            reset: server(node, qos, n("reset"), ("std_srvs", "Empty"))?,
-            pause: server(node, qos, n("pause"), ("std_srvs", "SetBool"))?,
+            features: server(node, mapping, qos, n("get_simulator_features"), (SI, "GetSimulatorFeatures"))?,
+            spawn: server(node, mapping, qos, n("spawn_entity"), (SI, "SpawnEntity"))?,
+            delete: server(node, mapping, qos, n("delete_entity"), (SI, "DeleteEntity"))?,
+            entities: server(node, mapping, qos, n("get_entities"), (SI, "GetEntities"))?,
+            get_state: server(node, mapping, qos, n("get_entity_state"), (SI, "GetEntityState"))?,
+            set_state: server(node, mapping, qos, n("set_entity_state"), (SI, "SetEntityState"))?,
+            reset_sim: server(node, mapping, qos, n("reset_simulation"), (SI, "ResetSimulation"))?,
+            step: server(node, mapping, qos, n("step_simulation"), (SI, "StepSimulation"))?,
+            get_sim: server(node, mapping, qos, n("get_simulation_state"), (SI, "GetSimulationState"))?,
+            set_sim: server(node, mapping, qos, n("set_simulation_state"), (SI, "SetSimulationState"))?,
+            reset: server(node, mapping, qos, n("reset"), ("std_srvs", "Empty"))?,
+            pause: server(node, mapping, qos, n("pause"), ("std_srvs", "SetBool"))?,
         })
     }
 
@@ -121,7 +117,7 @@ impl Servers {
 }
 
 /// Serves `server`, answering concurrent calls concurrently.
-async fn serve<Req, Resp, F, Fut>(name: &str, server: &Server<Req, Resp>, handler: F)
+pub(super) async fn serve<Req, Resp, F, Fut>(name: &str, server: &Server<Req, Resp>, handler: F)
 where
     Req: Message + Clone + 'static,
     Resp: Message + 'static,
