@@ -27,8 +27,22 @@ fn frame(t: f64) -> Snapshot {
         steps: (t * 1e4) as u64,
         fluid: None,
         bodies: vec![
-            BodyPose { frame: "box".into(), entity_root: true, dynamic: true, state: state.clone() },
-            BodyPose { frame: "pillar".into(), entity_root: true, dynamic: false, state },
+            BodyPose {
+                frame: "box".into(),
+                entity_root: true,
+                dynamic: true,
+                state: state.clone(),
+                links: Default::default(),
+                tree: None,
+            },
+            BodyPose {
+                frame: "pillar".into(),
+                entity_root: true,
+                dynamic: false,
+                state,
+                links: Default::default(),
+                tree: None,
+            },
         ],
     }
 }

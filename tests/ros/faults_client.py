@@ -260,8 +260,9 @@ def storm(a):
         open(stop, "w").close()
         out, _ = churn.communicate(timeout=30)
         rounds += 1
+        node_rss = f"; node RSS {rss_kib(a.pid) / 1024:.1f} MiB" if a.pid else ""
         print(f"round {rounds}: {per * a.clients} calls from {a.clients} clients in {time.monotonic() - t0:.1f} s; "
-              f"churn: {out.strip()}", flush=True)
+              f"churn: {out.strip()}{node_rss}", flush=True)
         check(rcs == [0] * a.clients, f"every client ran to its end: exit codes {rcs}")
         check(churn.returncode == 0, "the joining and leaving subscriber saw the whole fluid every time")
         for o in outs:

@@ -22,6 +22,7 @@ from sensor_msgs.msg import PointCloud2
 from geometry_msgs.msg import PoseArray
 from tf2_msgs.msg import TFMessage
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 from std_srvs.srv import Empty, SetBool
 from rcl_interfaces.srv import (
     DescribeParameters, GetParameters, ListParameters, SetParameters, SetParametersAtomically,
@@ -78,6 +79,29 @@ class Client(Node):
                         ("set_parameters_atomically", SetParametersAtomically),
                         ("describe_parameters", DescribeParameters)]:
             self.cli[name] = self.create_client(t, f"{self.prefix}/{name}")
+
+    def late_latched(self, msg_type, topic, timeout=30.0):
+        """Subscribes now (transient local, as rviz2's RobotModel does) and returns the
+        first message."""
+        got = []
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+        sub = self.create_subscription(msg_type, topic, lambda m: self.add(got, m), qos)
+        try:
+            return self.wait_for(f"a late subscriber's first message on {topic}", lambda: got[0][1] if got else None, timeout)
+        finally:
+            self.destroy_subscription(sub)
+
+    def tf2_latest(self, child):
+        """What a tf2 buffer holds as the latest transform to `child`: the largest stamp,
+        and of repeated stamps the first (tf2 drops the rest as TF_REPEATED_DATA)."""
+        best = None
+        with self.lock:
+            for _, m in self.tf:
+                for t in m.transforms:
+                    if t.child_frame_id == child and (best is None or stamp(t.header) > stamp(best.header)):
+                        best = t
+        return best
 
     def timer_fired(self):
         with self.timer.lock:
@@ -239,6 +263,13 @@ def main_full(c, n_fluid, dt):
     check(p3b.poses[2].position.z < z_a - 0.01, f"the floater moves: z {z_a:.3f} -> {p3b.poses[2].position.z:.3f}")
     r = c.call("get_entities", GetEntities.Request())
     check(list(r.entities) == ["box", "pillar", "floater"], f"entities after spawn {list(r.entities)}")
+    # Issue 21: a URDF entity's links are ENTITY/LINK frames, the root on the world;
+    # its URDF is latched on ENTITY/robot_description.
+    parent = c.wait_for("a transform to floater/base", lambda: next((t.header.frame_id for tm, m in c.tf if tm > t_spawn
+                                                                    for t in m.transforms if t.child_frame_id == "floater/base"), None))
+    check(parent == "world", f"floater/base hangs off world: {parent}")
+    desc = c.late_latched(String, "/floater/robot_description")
+    check(desc.data == FLOATER_URDF, f"a late subscriber gets floater's URDF ({len(desc.data)} characters)")
     r = c.call("spawn_entity", req)
     check(r.result.result == SpawnEntity.Response.NAME_NOT_UNIQUE, f"same name again: NAME_NOT_UNIQUE ({r.result.error_message})")
     req.allow_renaming = True
@@ -321,12 +352,20 @@ def main_full(c, n_fluid, dt):
     s.state.pose.position.x, s.state.pose.position.y, s.state.pose.position.z = 0.2, 0.08, 0.3
     s.state.pose.orientation.w = 1.0
     s.state.twist.linear.z = -0.5
+    t_set = time.monotonic()
     r = c.call("set_entity_state", s)
     check(r.result.result == Result.RESULT_OK, f"set_entity_state box: {r.result.error_message}")
     r = c.call("get_entity_state", GetEntityState.Request(entity="box"))
     p = r.state.pose.position
     check(abs(p.x - 0.2) < 1e-5 and abs(p.y - 0.08) < 1e-5 and abs(p.z - 0.3) < 1e-5 and abs(r.state.twist.linear.z + 0.5) < 1e-5,
           f"the box is where it was put: {p.x:.5f} {p.y:.5f} {p.z:.5f}, vz {r.state.twist.linear.z:.4f}")
+    # While paused the clock stands still, yet a tf2 listener's latest transform must be
+    # the new pose: the frame is stamped a nanosecond after the last.
+    c.wait_for("/tf after the box was placed", lambda: any(tm > t_set and any(t.child_frame_id == "box" for t in m.transforms)
+                                                           for tm, m in c.tf))
+    latest = c.tf2_latest("box").transform.translation
+    check(abs(latest.x - 0.2) < 1e-5 and abs(latest.y - 0.08) < 1e-5 and abs(latest.z - 0.3) < 1e-5,
+          f"a tf2 listener's latest box transform is the new pose: {latest.x:.5f} {latest.y:.5f} {latest.z:.5f}")
     s.entity = "ghost"
     r = c.call("set_entity_state", s)
     check(r.result.result == Result.RESULT_NOT_FOUND, "set_entity_state ghost: NOT_FOUND")

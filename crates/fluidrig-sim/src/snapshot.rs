@@ -2,8 +2,11 @@
 //! the [`Simulation`] so that the ROS side and the recorder turn it into messages on
 //! their own threads (shared as an `Arc`), while the physics goes on.
 
+use crate::assets::LinkTree;
 use crate::coupling::BodyState;
 use crate::sim::Simulation;
+use nalgebra::Isometry3;
+use std::sync::Arc;
 
 /// A per-particle value a snapshot may carry besides the positions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,6 +68,11 @@ pub struct BodyPose {
     pub entity_root: bool,
     pub dynamic: bool,
     pub state: BodyState,
+    /// A URDF group's links and their frames in the group's frame (none for a
+    /// primitive).
+    pub links: Arc<Vec<(String, Isometry3<f64>)>>,
+    /// A URDF's link tree, on its root group.
+    pub tree: Option<Arc<LinkTree>>,
 }
 
 /// The state at one instant.
@@ -107,6 +115,8 @@ impl Snapshot {
                     entity_root: !b.name.contains('/'),
                     dynamic: b.dynamic,
                     state: c.state(i),
+                    links: b.links.clone(),
+                    tree: b.tree.clone(),
                 });
             }
         }

@@ -299,6 +299,8 @@ pub struct LinkGroup {
     pub shapes: Vec<(Isometry3<f64>, ShapeSource)>,
     /// The group's frame in the robot's root frame with every joint at zero.
     pub(crate) pose: Isometry3<f64>,
+    /// Each of its links' frames in the group's frame (the top link's is the identity).
+    pub link_poses: Vec<(String, Isometry3<f64>)>,
 }
 
 /// A moving joint between two groups.
@@ -333,6 +335,37 @@ pub struct RobotModel {
     pub joints: Vec<JointModel>,
     /// Index of the group holding the root link.
     pub root: usize,
+    /// The link tree as the URDF writes it (for TF and joint states).
+    pub tree: std::sync::Arc<LinkTree>,
+}
+
+/// What a URDF joint is, as TF and `sensor_msgs/JointState` need it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TreeJointKind {
+    Fixed,
+    Revolute,
+    Prismatic,
+}
+
+/// One URDF joint: parent and child link, the child's frame in the parent's with the
+/// joint at zero, and the unit axis in the child's (the joint's) frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TreeJoint {
+    pub name: String,
+    pub kind: TreeJointKind,
+    pub parent: String,
+    pub child: String,
+    pub origin: Isometry3<f64>,
+    pub axis: nalgebra::Vector3<f64>,
+}
+
+/// A URDF's links as a tree: its root link, every joint, and the URDF text itself
+/// (published as the entity's `robot_description`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkTree {
+    pub root_link: String,
+    pub joints: Vec<TreeJoint>,
+    pub description: String,
 }
 
 /// A revolute or prismatic joint's limits, finite and in order.
@@ -490,6 +523,7 @@ pub fn load_robot_text(
             inertia,
             shapes: gshapes,
             pose: gpose,
+            link_poses: members.iter().map(|&l| (names[l].to_string(), gpose.inverse() * poses[names[l]])).collect(),
         });
     }
     let mut joints = Vec::new();
@@ -531,5 +565,25 @@ pub fn load_robot_text(
             axis_in_child: in_child.rotation * axis,
         });
     }
-    Ok(RobotModel { name: robot.name.clone(), root: group_of[root], groups, joints })
+    let tree = LinkTree {
+        root_link: names[root].to_string(),
+        joints: robot
+            .joints
+            .iter()
+            .map(|j| TreeJoint {
+                name: j.name.clone(),
+                kind: match j.joint_type {
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => TreeJointKind::Revolute,
+                    urdf_rs::JointType::Prismatic => TreeJointKind::Prismatic,
+                    _ => TreeJointKind::Fixed,
+                },
+                parent: j.parent.link.clone(),
+                child: j.child.link.clone(),
+                origin: pose(j.origin.xyz.0, j.origin.rpy.0),
+                axis: Vector3::from(j.axis.xyz.0).try_normalize(0.0).unwrap_or_else(Vector3::x),
+            })
+            .collect(),
+        description: text.to_string(),
+    };
+    Ok(RobotModel { name: robot.name.clone(), root: group_of[root], groups, joints, tree: std::sync::Arc::new(tree) })
 }

@@ -8,7 +8,7 @@
 //! per body in the SPH force pass, go to rapier as one force and one torque.
 
 use crate::assets::mesh::load_mesh;
-use crate::assets::{load_robot, load_robot_text, JointKind, ShapeSource};
+use crate::assets::{load_robot, load_robot_text, JointKind, LinkTree, ShapeSource};
 use crate::bodies::sample_cached;
 use crate::budget::Budget;
 use crate::rigid::{BodyInit, ColliderShape, MassSpec, RigidWorld};
@@ -22,6 +22,7 @@ use fluidrig_sph::{FluidWorld, Real, Vec3};
 use nalgebra::Isometry3;
 use rapier3d::prelude::{Pose, Rotation, Vector as GVec};
 use std::ops::Range;
+use std::sync::Arc;
 
 fn to_glam(v: [f64; 3]) -> GVec {
     GVec::new(v[0] as f32, v[1] as f32, v[2] as f32)
@@ -59,6 +60,11 @@ pub struct CoupledBody {
     pub(crate) local: Vec<GVec>,
     /// The largest distance of a particle from the body's frame origin.
     pub(crate) reach: f32,
+    /// A URDF group's links and their frames in the group's frame (none for a
+    /// primitive).
+    pub links: Arc<Vec<(String, Isometry3<f64>)>>,
+    /// A URDF's link tree, on its root group.
+    pub tree: Option<Arc<LinkTree>>,
 }
 
 /// How a body's boundary particles are made: mesh and package folders, the kernel and
@@ -123,6 +129,8 @@ struct Group {
     pose: Isometry3<f64>,
     dynamic: bool,
     primitive: Option<Primitive>,
+    links: Arc<Vec<(String, Isometry3<f64>)>>,
+    tree: Option<Arc<LinkTree>>,
 }
 
 fn to_pose(iso: &Isometry3<f64>) -> Pose {
@@ -177,6 +185,8 @@ fn urdf_groups(
             pose: body_pose * lg.pose,
             dynamic,
             primitive: None,
+            links: Arc::new(lg.link_poses.clone()),
+            tree: (g == model.root).then(|| model.tree.clone()),
         });
     }
     Ok((groups, model.joints.clone()))
@@ -249,6 +259,8 @@ impl Coupling {
                     pose: body_pose,
                     dynamic: b.dynamic,
                     primitive: Some(*shape),
+                    links: Arc::default(),
+                    tree: None,
                 }],
                 Vec::new(),
             ),
@@ -339,6 +351,8 @@ impl Coupling {
                 range,
                 local,
                 reach,
+                links: g.links,
+                tree: g.tree,
             });
         }
         for j in joints {

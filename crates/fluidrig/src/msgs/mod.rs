@@ -16,17 +16,17 @@ macro_rules! messages {
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Vector3 {
-    pub(crate) x: f64,
-    pub(crate) y: f64,
-    pub(crate) z: f64,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quaternion {
-    pub(crate) x: f64,
-    pub(crate) y: f64,
-    pub(crate) z: f64,
-    pub(crate) w: f64,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
 }
 
 impl Default for Quaternion {
@@ -63,15 +63,15 @@ pub struct Twist {
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Transform {
-    pub(crate) translation: Vector3,
-    pub(crate) rotation: Quaternion,
+    pub translation: Vector3,
+    pub rotation: Quaternion,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct TransformStamped {
-    pub(crate) header: Header,
+    pub header: Header,
     pub child_frame_id: String,
-    pub(crate) transform: Transform,
+    pub transform: Transform,
 }
 
 /// `tf2_msgs/TFMessage`.
@@ -84,6 +84,22 @@ pub struct TfMessage {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Clock {
     pub clock: Time,
+}
+
+/// `sensor_msgs/JointState`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointState {
+    pub header: Header,
+    pub name: Vec<String>,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub effort: Vec<f64>,
+}
+
+/// `std_msgs/String`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    pub data: String,
 }
 
 /// A request or response without fields: rmw gives it one placeholder byte.
@@ -306,6 +322,8 @@ pub struct SetSimulationStateRequest {
 }
 
 messages!(
+    JointState,
+    StringMsg,
     Empty,
     SetBoolRequest,
     SetBoolResponse,

@@ -3,12 +3,15 @@
 //! with the very same CDR serializer, so a recording holds the bytes the node sends.
 
 use super::cloud::{CloudLayout, Header, PointCloud2, Time};
-use super::{Clock, Pose, PoseArray, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
+use super::{Clock, JointState, Pose, PoseArray, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
+use fluidrig_sim::assets::TreeJointKind;
 use fluidrig_sim::coupling::BodyState;
-use fluidrig_sim::snapshot::{BodyPose, Snapshot};
+use fluidrig_sim::snapshot::Snapshot;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use ros2_client::dds::rustdds::no_key::SerializerAdapter;
 use ros2_client::dds::rustdds::CDRSerializerAdapter;
 use serde::Serialize;
+use std::collections::HashMap;
 
 /// A topic the node publishes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -88,6 +91,10 @@ pub struct FrameMessages {
     /// The fixed bodies, when the set of bodies changed.
     pub tf_static: Option<TfMessage>,
     pub clock: Clock,
+    /// Each URDF entity with moving joints: its joint positions.
+    pub joint_states: Vec<(String, JointState)>,
+    /// Each URDF entity's URDF text, when the set of bodies changed.
+    pub descriptions: Vec<(String, String)>,
 }
 
 pub fn to_msg_pose(s: &BodyState) -> Pose {
@@ -98,6 +105,111 @@ pub fn to_msg_pose(s: &BodyState) -> Pose {
     }
 }
 
+fn isometry(s: &BodyState) -> Isometry3<f64> {
+    let (p, q) = (s.position_m, s.orientation_xyzw);
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
+    )
+}
+
+fn stamped(header: &Header, parent: &str, child: String, iso: &Isometry3<f64>) -> TransformStamped {
+    let (t, q) = (iso.translation.vector, iso.rotation);
+    TransformStamped {
+        header: Header { stamp: header.stamp, frame_id: parent.to_string() },
+        child_frame_id: child,
+        transform: Transform {
+            translation: Vector3 { x: t.x, y: t.y, z: t.z },
+            rotation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w },
+        },
+    }
+}
+
+/// The entity a body's frame belongs to (`ENTITY` or `ENTITY/LINK`).
+fn entity_of(frame: &str) -> &str {
+    frame.split('/').next().unwrap_or(frame)
+}
+
+/// The TF tree of a snapshot's bodies, shaped as their URDFs are: a primitive's frame
+/// (its entity's name) and a URDF's root link (`ENTITY/LINK`) hang off the world frame,
+/// every other link (`ENTITY/LINK`) off its URDF parent. A transform that cannot change
+/// (a fixed joint, or between two bodies that do not move) is fixed, for `/tf_static`.
+struct TfTree {
+    moving: Vec<TransformStamped>,
+    fixed: Vec<TransformStamped>,
+    joint_states: Vec<(String, JointState)>,
+    descriptions: Vec<(String, String)>,
+}
+
+impl TfTree {
+    fn of(snap: &Snapshot, header: &Header, with_descriptions: bool) -> TfTree {
+        let mut t =
+            TfTree { moving: Vec::new(), fixed: Vec::new(), joint_states: Vec::new(), descriptions: Vec::new() };
+        let world = header.frame_id.as_str();
+        // An entity's groups are consecutive.
+        for group in snap.bodies.chunk_by(|a, b| entity_of(&a.frame) == entity_of(&b.frame)) {
+            let Some(tree) = group.iter().find_map(|b| b.tree.as_ref()) else {
+                for b in group {
+                    let tf = stamped(header, world, b.frame.clone(), &isometry(&b.state));
+                    if b.dynamic { &mut t.moving } else { &mut t.fixed }.push(tf);
+                }
+                continue;
+            };
+            let entity = entity_of(&group[0].frame);
+            // Each link: its world frame, whether it moves, which group holds it.
+            let mut links: HashMap<&str, (Isometry3<f64>, bool, usize)> = HashMap::new();
+            for (g, b) in group.iter().enumerate() {
+                let at = isometry(&b.state);
+                for (link, in_group) in b.links.iter() {
+                    links.insert(link.as_str(), (at * in_group, b.dynamic, g));
+                }
+            }
+            let frame = |link: &str| format!("{entity}/{link}");
+            if let Some((at, dynamic, _)) = links.get(tree.root_link.as_str()) {
+                let tf = stamped(header, world, frame(&tree.root_link), at);
+                if *dynamic { &mut t.moving } else { &mut t.fixed }.push(tf);
+            }
+            let mut js = JointState { header: header.clone(), ..JointState::default() };
+            for j in &tree.joints {
+                let (Some(p), Some(c)) = (links.get(j.parent.as_str()), links.get(j.child.as_str())) else { continue };
+                let same_group = p.2 == c.2;
+                // Within one rigid group the joint's origin is exact; across groups the
+                // transform is what the bodies' poses make it.
+                let rel = if same_group { j.origin } else { p.0.inverse() * c.0 };
+                let tf = stamped(header, &frame(&j.parent), frame(&j.child), &rel);
+                if same_group || !(p.1 || c.1) { &mut t.fixed } else { &mut t.moving }.push(tf);
+                // The joint's own motion: the child's frame against the joint at zero.
+                let d = j.origin.inverse() * rel;
+                let position = match j.kind {
+                    TreeJointKind::Fixed => continue,
+                    TreeJointKind::Revolute => {
+                        let q = d.rotation;
+                        let a = 2.0 * q.imag().dot(&j.axis).atan2(q.w);
+                        // (-pi, pi]
+                        if a > std::f64::consts::PI {
+                            a - 2.0 * std::f64::consts::PI
+                        } else if a <= -std::f64::consts::PI {
+                            a + 2.0 * std::f64::consts::PI
+                        } else {
+                            a
+                        }
+                    }
+                    TreeJointKind::Prismatic => d.translation.vector.dot(&j.axis),
+                };
+                js.name.push(j.name.clone());
+                js.position.push(position);
+            }
+            if !js.name.is_empty() {
+                t.joint_states.push((entity.to_string(), js));
+            }
+            if with_descriptions {
+                t.descriptions.push((entity.to_string(), tree.description.clone()));
+            }
+        }
+        t
+    }
+}
+
 impl FrameMessages {
     /// The messages of `snap`: poses and transforms in `world_frame`, clouds when a
     /// layout is given and the snapshot carries the fluid, `/tf_static` when the set of
@@ -105,17 +217,8 @@ impl FrameMessages {
     pub fn of(snap: &Snapshot, layout: Option<&CloudLayout>, world_frame: &str, bodies_changed: bool) -> FrameMessages {
         let header = Header { stamp: Time::from_secs(snap.t), frame_id: world_frame.to_string() };
         let poses = snap.bodies.iter().filter(|b| b.entity_root).map(|b| to_msg_pose(&b.state)).collect();
-        let tf = |b: &BodyPose| {
-            let p = to_msg_pose(&b.state);
-            TransformStamped {
-                header: header.clone(),
-                child_frame_id: b.frame.clone(),
-                transform: Transform { translation: p.position, rotation: p.orientation },
-            }
-        };
-        let moving: Vec<TransformStamped> = snap.bodies.iter().filter(|b| b.dynamic).map(tf).collect();
-        let tf_static = bodies_changed
-            .then(|| TfMessage { transforms: snap.bodies.iter().filter(|b| !b.dynamic).map(tf).collect() });
+        let tree = TfTree::of(snap, &header, bodies_changed);
+        let tf_static = bodies_changed.then(|| TfMessage { transforms: tree.fixed });
         let clouds = match (layout, &snap.fluid) {
             (Some(l), Some(fluid)) => l.clouds(fluid, snap.t),
             _ => Vec::new(),
@@ -123,9 +226,11 @@ impl FrameMessages {
         FrameMessages {
             clouds,
             poses: PoseArray { header: header.clone(), poses },
-            tf: (!moving.is_empty()).then_some(TfMessage { transforms: moving }),
+            tf: (!tree.moving.is_empty()).then_some(TfMessage { transforms: tree.moving }),
             tf_static,
             clock: Clock { clock: header.stamp },
+            joint_states: tree.joint_states,
+            descriptions: tree.descriptions,
         }
     }
 

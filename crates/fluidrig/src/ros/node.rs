@@ -130,6 +130,10 @@ pub fn run(
     let servers = Servers::create(&mut node, mapping, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
     let parameter_servers = ParameterServers::create(&mut node, mapping)?;
 
+    // Borrowed mutably only to make an entity's topics, never across an await (one
+    // thread runs every task).
+    let node = std::cell::RefCell::new(node);
+
     let (frames_tx, frames_rx) = async_channel::bounded::<Frame>(2);
     // Ticks wait here while the ROS side is busy: 0.64 s of simulated time at 100 Hz.
     let (clock_tx, clock_rx) = async_channel::bounded::<f64>(64);
@@ -140,7 +144,7 @@ pub fn run(
     physics.clock = Some(clock_tx);
     if let Some(r) = record {
         let names = Topic::ALL.iter().map(|t| ros.resolve(t.name(), &node_name)).collect();
-        physics.recorder = Some(start_recorder(r, &config, names, &node)?);
+        physics.recorder = Some(start_recorder(r, &config, names, &node.borrow())?);
     }
     let (dropped, offered) = (physics.dropped.clone(), physics.offered.clone());
     let (handle, commands) = command::queue();
@@ -160,7 +164,7 @@ pub fn run(
     }
     eprintln!(
         "fluidrig: node {} on ROS domain {domain} ({rmw} service mapping); {}",
-        node.fully_qualified_name(),
+        node.borrow().fully_qualified_name(),
         if config.start_paused { "paused" } else { "playing" }
     );
 

@@ -20,6 +20,7 @@ use ros2_client::rcl_interfaces::*;
 use ros2_client::{
     Message, Name, Node, Parameter, ParameterValue, QosProfile, Server, ServiceMapping, ServiceTypeName,
 };
+use std::cell::RefCell;
 
 /// The node's parameter services under its own name (`/NODE/get_parameters`, ...).
 pub struct ParameterServers {
@@ -60,17 +61,19 @@ impl ParameterServers {
     }
 
     /// Answers the parameter services until the node stops.
-    pub async fn serve(&self, node: &Node, checker: &Checker) {
+    pub async fn serve(&self, node: &RefCell<Node>, checker: &Checker) {
         let set_one = |p: raw::Parameter| -> raw::SetParametersResult {
             let Parameter { name, value } = Parameter::from(p);
-            node.set_parameter(&name, value).into()
+            node.borrow().set_parameter(&name, value).into()
         };
         futures::join!(
             serve("get_parameters", &self.get, |r: GetParametersRequest| async move {
                 let values = r
                     .names
                     .iter()
-                    .map(|n| raw::ParameterValue::from(node.get_parameter(n).unwrap_or(ParameterValue::NotSet)))
+                    .map(|n| {
+                        raw::ParameterValue::from(node.borrow().get_parameter(n).unwrap_or(ParameterValue::NotSet))
+                    })
                     .collect();
                 GetParametersResponse { values }
             }),
@@ -79,7 +82,9 @@ impl ParameterServers {
                     .names
                     .iter()
                     .map(|n| {
-                        ParameterValue::to_parameter_type_raw(&node.get_parameter(n).unwrap_or(ParameterValue::NotSet))
+                        ParameterValue::to_parameter_type_raw(
+                            &node.borrow().get_parameter(n).unwrap_or(ParameterValue::NotSet),
+                        )
                     })
                     .collect();
                 GetParameterTypesResponse { values }
@@ -91,7 +96,7 @@ impl ParameterServers {
                 // Every value is checked before any is set.
                 let checked = r.parameter.iter().try_for_each(|p| {
                     let p = Parameter::from(p.clone());
-                    if node.has_parameter(&p.name) {
+                    if node.borrow().has_parameter(&p.name) {
                         checker.check(&p.name, &p.value)
                     } else {
                         Err(format!("no parameter `{}`", p.name))
@@ -109,14 +114,14 @@ impl ParameterServers {
                 SetParametersAtomicallyResponse { result }
             }),
             serve("list_parameters", &self.list, |r: ListParametersRequest| async move {
-                ListParametersResponse { result: list(&node.list_parameters(), &r.prefixes, r.depth) }
+                ListParametersResponse { result: list(&node.borrow().list_parameters(), &r.prefixes, r.depth) }
             }),
             serve("describe_parameters", &self.describe, |r: DescribeParametersRequest| async move {
                 let values = r
                     .names
                     .iter()
                     .map(|n| {
-                        let d = match node.get_parameter(n) {
+                        let d = match node.borrow().get_parameter(n) {
                             Some(v) => ParameterDescriptor::from_value(n, &v),
                             None => ParameterDescriptor::unknown(n),
                         };
