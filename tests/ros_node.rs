@@ -41,3 +41,12 @@ fn node_answers_a_storm_of_calls_and_keeps_its_fluid() {
     println!("{log}");
     assert!(ok && log.contains("storm_test.sh: all checks passed"), "the storm test failed:\n{log}");
 }
+
+#[test]
+fn issue_21_the_node_logs_to_rosout_at_its_log_level() {
+    let venv = ros_venv();
+    let (ok, log) = ros_script_in_netns("rosout_test.sh", &[venv.into()]);
+    println!("{log}");
+    assert!(ok, "tests/ros/rosout_test.sh failed:\n{log}");
+    assert!(log.contains("rosout_client: all checks passed"), "{log}");
+}

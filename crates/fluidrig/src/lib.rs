@@ -12,6 +12,7 @@ pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod fuzz;
+pub mod log;
 pub mod msgs;
 pub mod params;
 pub mod plot;

@@ -74,7 +74,7 @@ impl Physics {
         let name = body.name.clone();
         let displaced = self.sim.spawn(body, Some(&self.roots))?;
         if displaced > 0 {
-            eprintln!("fluidrig: spawned `{name}`; {displaced} fluid particles made way");
+            crate::info!("spawned `{name}`; {displaced} fluid particles made way");
         }
         self.bodies_changed();
         self.publish();

@@ -196,8 +196,8 @@ impl Physics {
             r if r > 0.0 => format!("paced to {r}"),
             _ => "unpaced".to_string(),
         };
-        eprintln!(
-            "fluidrig: real-time factor {rtf:.2} ({target}): {:.2} s simulated in {:.1} s, t = {:.2} s",
+        crate::info!(
+            "real-time factor {rtf:.2} ({target}): {:.2} s simulated in {:.1} s, t = {:.2} s",
             self.sim.t - t0,
             wall.as_secs_f64(),
             self.sim.t
@@ -277,7 +277,7 @@ impl Physics {
                 _ => "the recorder stopped".to_string(),
             };
             let said = format!("recording stopped at t = {:.3} s, the simulation goes on: {why}", self.sim.t);
-            eprintln!("fluidrig: error: {said}");
+            crate::error!("{said}");
             self.recording_error = Some(said);
         }
         self.offered.fetch_add(1, Ordering::Relaxed);
@@ -298,8 +298,8 @@ impl Physics {
         self.interrupt_stepping("the node is shutting down");
         if let Some(r) = self.recorder.take() {
             match r.finish() {
-                Ok(summary) => eprintln!("fluidrig: {summary}"),
-                Err(e) => eprintln!("fluidrig: error: recording: {e}"),
+                Ok(summary) => crate::info!("{summary}"),
+                Err(e) => crate::error!("recording: {e}"),
             }
         }
     }

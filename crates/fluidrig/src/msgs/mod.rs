@@ -96,6 +96,18 @@ pub struct JointState {
     pub effort: Vec<f64>,
 }
 
+/// `rcl_interfaces/Log` (`level`: 10 debug, 20 info, 30 warn, 40 error, 50 fatal).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RosLog {
+    pub stamp: Time,
+    pub level: u8,
+    pub name: String,
+    pub msg: String,
+    pub file: String,
+    pub function: String,
+    pub line: u32,
+}
+
 /// `std_msgs/String`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct StringMsg {

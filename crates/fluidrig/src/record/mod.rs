@@ -173,8 +173,8 @@ impl Recorder {
                                     let n = self.dropped.get() + 1;
                                     self.dropped.set(n);
                                     if n.is_power_of_two() {
-                                        eprintln!(
-                                            "fluidrig: recording: the writer has been stalled for {:.1} s; \
+                                        crate::warn!(
+                                            "recording: the writer has been stalled for {:.1} s; \
                                              {n} frames dropped so far",
                                             p.as_secs_f64()
                                         );
@@ -216,7 +216,7 @@ impl Drop for Recorder {
         self.tx = None;
         if let Some(t) = self.thread.take() {
             if let Ok(Err(e)) = t.join() {
-                eprintln!("fluidrig: recording {}: {e}", self.dir.display());
+                crate::error!("recording {}: {e}", self.dir.display());
             }
         }
     }

@@ -19,6 +19,7 @@ use crate::app::command::{self, Command, Handle};
 use crate::app::{Frame, Physics, RunState};
 use crate::error::input_error;
 use crate::msgs::topics::{Qos, Topic};
+use crate::msgs::RosLog;
 use crate::params::{default_scene, Config, ParamValue, PARAMETERS};
 use crate::record::bag::{BagError, ChunkCompression};
 use crate::record::{RecordOptions, Recorder};
@@ -42,10 +43,7 @@ fn configure(ros: &RosArgs, scene_arg: Option<PathBuf>, max_memory: Option<f64>)
         if PARAMETERS.contains(&name.as_str()) {
             config.set(name, v).map_err(|e| input_error(e.to_string()))?;
         } else {
-            eprintln!(
-                "fluidrig: warning: ignoring unknown parameter `{name}` (the node has {})",
-                PARAMETERS.join(", ")
-            );
+            crate::warn!("ignoring unknown parameter `{name}` (the node has {})", PARAMETERS.join(", "));
         }
     }
     if let Some(s) = scene_arg {
@@ -84,7 +82,7 @@ fn start_recorder(
             e => e.into(),
         })?
         .with_patience(std::time::Duration::from_secs(2));
-    eprintln!("fluidrig: recording to {}", dir.display());
+    crate::info!("recording to {}", dir.display());
     Ok(r)
 }
 
@@ -98,6 +96,9 @@ pub fn run(
     record: Option<(PathBuf, ChunkCompression)>,
 ) -> anyhow::Result<()> {
     let ros = RosArgs::parse(ros_args, NODE_NAME).map_err(|e| input_error(e.to_string()))?;
+    if let Some(l) = &ros.log_level {
+        crate::log::set_level(crate::log::Level::parse(l).map_err(input_error)?);
+    }
     let node_name = ros.node_name.clone().unwrap_or_else(|| NODE_NAME.to_string());
     let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
     let config = configure(&ros, scene_arg, max_memory)?;
@@ -109,12 +110,7 @@ pub fn run(
     }
     let pool = pool.build().context("cannot start the worker threads")?;
     let sim = pool.install(|| Simulation::within(&scene, true, config.budget()))?;
-    eprintln!(
-        "fluidrig: scene `{}`: {} fluid particles, {} bodies",
-        scene.name,
-        sim.world.fluid.len(),
-        sim.entities().len()
-    );
+    crate::info!("scene `{}`: {} fluid particles, {} bodies", scene.name, sim.world.fluid.len(), sim.entities().len());
 
     let (ctx, domain) = ros_context()?;
     let (param_tx, param_rx) = async_channel::unbounded::<(String, ParamValue)>();
@@ -126,6 +122,7 @@ pub fn run(
         let full = ros.resolve(rel, &node_name);
         Name::parse(&full).map_err(|e| anyhow!("topic or service name `{full}`: {e:?}"))
     };
+    rosout(&mut node)?;
     let publishers = Publishers::create(&mut node, &ros, &node_name, config.best_effort)?;
     let servers = Servers::create(&mut node, mapping, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
     let parameter_servers = ParameterServers::create(&mut node, mapping)?;
@@ -162,8 +159,8 @@ pub fn run(
         })
         .context("cannot install the SIGINT/SIGTERM handler")?;
     }
-    eprintln!(
-        "fluidrig: node {} on ROS domain {domain} ({rmw} service mapping); {}",
+    crate::info!(
+        "node {} on ROS domain {domain} ({rmw} service mapping); {}",
         node.borrow().fully_qualified_name(),
         if config.start_paused { "paused" } else { "playing" }
     );
@@ -193,16 +190,46 @@ pub fn run(
             _ = servers.serve(&services).fuse() => "services closed".to_string(),
         }
     });
-    eprintln!("fluidrig: shutting down ({why})");
+    crate::info!("shutting down ({why})");
+    // The rest goes to stderr only: the node's writers go with it.
+    crate::log::clear_sink();
     let _ = handle.send(Command::Quit);
     drop((handle, services));
     let _ = physics.thread.join();
-    eprintln!(
-        "fluidrig: {} frames offered, {} dropped because publishing lagged behind the physics, {} cloud messages sent",
+    crate::info!(
+        "{} frames offered, {} dropped because publishing lagged behind the physics, {} cloud messages sent",
         physics.offered.load(Ordering::Relaxed),
         physics.dropped.load(Ordering::Relaxed),
         clouds_sent.load(Ordering::Relaxed)
     );
+    Ok(())
+}
+
+/// From now on the log goes to `/rosout` too, under the node's logger name (`ns.name`,
+/// as rclpy names it), with what was said before the node existed. The writer offers
+/// what rcl's does (reliable, transient local, the last 1000), so a tool that joins
+/// late (`ros2 topic echo /rosout`, rqt_console) still gets the startup lines;
+/// ros2-client's own keeps only the last one.
+fn rosout(node: &mut Node) -> anyhow::Result<()> {
+    let writer: ros2_client::Publisher<RosLog> = super::dds::create_publisher(
+        node,
+        "/rosout",
+        ("rcl_interfaces", "Log"),
+        Qos { reliable: true, transient_local: true, depth: 1000 },
+    )?;
+    let logger = node.fully_qualified_name().trim_start_matches('/').replace('/', ".");
+    crate::log::set_sink(move |level, line| {
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        let _ = writer.publish(RosLog {
+            stamp: crate::msgs::cloud::Time::from_nanos(now.as_nanos() as u64),
+            level: level as u8,
+            name: logger.clone(),
+            msg: line.to_string(),
+            file: String::new(),
+            function: String::new(),
+            line: 0,
+        });
+    });
     Ok(())
 }
 
@@ -221,8 +248,8 @@ async fn apply_parameters(
         }
         match handle.ask(|reply| Command::SetParameter { name, value, reply }).await {
             Ok(Ok(())) => {}
-            Ok(Err(e)) => eprintln!("fluidrig: parameter change not applied: {e}"),
-            Err(e @ command::Unanswered::Busy) => eprintln!("fluidrig: parameter change not applied: {e}"),
+            Ok(Err(e)) => crate::warn!("parameter change not applied: {e}"),
+            Err(e @ command::Unanswered::Busy) => crate::warn!("parameter change not applied: {e}"),
             Err(command::Unanswered::Gone) => {}
         }
     }

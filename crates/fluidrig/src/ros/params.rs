@@ -61,7 +61,8 @@ impl Checker {
 /// value passes; a change that passes them is sent on `changes`.
 pub fn declare(config: &Config, changes: async_channel::Sender<(String, ParamValue)>) -> (NodeOptions, Checker) {
     let checker = Checker { accepted: Arc::new(Mutex::new(config.clone())), start: Arc::new(config.clone()) };
-    let mut options = NodeOptions::new().enable_rosout(true);
+    // `/rosout` is the node's own writer (see `super::node`), with rcl's QoS.
+    let mut options = NodeOptions::new().enable_rosout(false);
     for name in PARAMETERS {
         options = options.declare_parameter(name, to_ros(&config.value(name)));
     }

@@ -91,7 +91,7 @@ impl Publishers {
                     // the first, then each time the count doubles.
                     let n = self.cloud_failures.fetch_add(1, Ordering::Relaxed) + 1;
                     if n.is_power_of_two() {
-                        eprintln!("fluidrig: fluid/particles: a cloud was not sent ({e}); {n} so far");
+                        crate::warn!("fluid/particles: a cloud was not sent ({e}); {n} so far");
                     }
                 }
             }
@@ -146,7 +146,7 @@ impl Publishers {
                         entities.insert(name.clone(), t);
                     }
                     Err(e) => {
-                        eprintln!("fluidrig: entity `{name}`: no robot_description or joint_states topic: {e}");
+                        crate::warn!("entity `{name}`: no robot_description or joint_states topic: {e}");
                         continue;
                     }
                 }

@@ -132,10 +132,10 @@ where
                 Ok((id, req)) => {
                     let resp = handler(req).await;
                     if let Err(e) = server.async_send_response(id, resp).await {
-                        eprintln!("fluidrig: {name}: cannot send the response: {e:?}");
+                        crate::warn!("{name}: cannot send the response: {e:?}");
                     }
                 }
-                Err(e) => eprintln!("fluidrig: {name}: bad request: {e:?}"),
+                Err(e) => crate::warn!("{name}: bad request: {e:?}"),
             }
         })
         .await

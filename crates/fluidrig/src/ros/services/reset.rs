@@ -7,8 +7,8 @@ use crate::msgs::*;
 pub async fn answer(s: &Services) -> Empty {
     match s.ask(|reply| Command::Reset { scope: ResetScope::ALL, reply }).await {
         Ok(Ok(())) => {}
-        Ok(Err(e)) => eprintln!("fluidrig: reset failed: {e}"),
-        Err(u) => eprintln!("fluidrig: reset not done: {u}"),
+        Ok(Err(e)) => crate::error!("reset failed: {e}"),
+        Err(u) => crate::info!("reset not done: {u}"),
     }
     Empty::default()
 }
