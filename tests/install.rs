@@ -157,7 +157,10 @@ fn reinstall_replaces_and_foreign_folders_are_refused() {
 fn package_xml_is_the_crate_and_launch_file_in_both_layouts() {
     let xml = std::fs::read_to_string(repo_path("package.xml")).expect("package.xml at the repository root");
     assert!(xml.contains("<package format=\"3\">") && xml.contains("<name>fluidrig</name>"));
-    assert!(xml.contains(&format!("<version>{}</version>", env!("CARGO_PKG_VERSION"))), "package.xml's version is the crate's");
+    assert!(
+        xml.contains(&format!("<version>{}</version>", env!("CARGO_PKG_VERSION"))),
+        "package.xml's version is the crate's"
+    );
     // XML comments may not hold "--" (a parser refuses the file).
     for c in xml.split("<!--").skip(1) {
         let body = c.split("-->").next().unwrap();
@@ -165,7 +168,9 @@ fn package_xml_is_the_crate_and_launch_file_in_both_layouts() {
     }
     let launch = std::fs::read_to_string(repo_path("launch_scripts/fluidrig.launch.py")).unwrap();
     assert!(launch.contains("get_package_share_directory(PACKAGE)") && launch.contains("PACKAGE = \"fluidrig\""));
-    for f in ["\"rviz\", \"fluidrig.rviz\"", "\"config\", \"fastdds_large_messages.xml\"", "\"lib\", PACKAGE, \"fluidrig\""] {
+    for f in
+        ["\"rviz\", \"fluidrig.rviz\"", "\"config\", \"fastdds_large_messages.xml\"", "\"lib\", PACKAGE, \"fluidrig\""]
+    {
         assert!(launch.contains(f), "the installed layout names {f}");
     }
     let script = std::fs::read_to_string(repo_path("tools/install.sh")).unwrap();
