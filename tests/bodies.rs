@@ -34,7 +34,41 @@ fn box_of_density_500_floats_half_submerged_and_its_heave_settles_dfsph() {
 fn floating_box(method: Method) {
     let mut scene = Scene::load(&repo_path("config/scenes/floating_box.yaml")).expect("scene").with_method(method);
     scene.duration = 1.2;
-    let sim = run(&scene);
+    // Issue 21: the fluid wrench the node publishes on box/fluid_wrench, every step of
+    // the settled stretch (the last 0.3 s).
+    let mut lift = Vec::new();
+    let mut sim = Simulation::new(&scene).expect("builds");
+    sim.run_until(scene.duration, |s| {
+        if s.t >= 0.9 {
+            let snap = fluidrig_sim::snapshot::Snapshot::capture(s, None);
+            let b = snap.bodies.iter().find(|b| b.frame == "box").expect("the box");
+            let w = fluidrig::msgs::probes::fluid_wrench(b, fluidrig::msgs::cloud::Time::from_secs(s.t));
+            assert_eq!(w.header.frame_id, "box", "in the box's frame");
+            // The message is in the box's axes (a cube of half the water's density
+            // floats tilted): turned back to the world's, its vertical part.
+            let q = b.state.orientation_xyzw;
+            let q = nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]));
+            let f = w.wrench.force;
+            lift.push((q * nalgebra::Vector3::new(f.x, f.y, f.z)).z);
+        }
+    })
+    .expect("runs");
+    assert_eq!(sim.world.escaped, 0, "no particle escaped");
+    // At rest the fluid carries the box: its vertical force is the weight. 3 %: the
+    // issue's bound; the mean over the stretch, as the heave still rocks the box a
+    // little (the spread is printed).
+    let scene_mass = match &scene.bodies[0].source {
+        fluidrig_sim::scene::BodySource::Primitive { mass, .. } => *mass,
+        _ => panic!("a primitive box"),
+    };
+    let weight = scene_mass * 9.81;
+    let mean = lift.iter().sum::<f64>() / lift.len() as f64;
+    let (lo, hi) = lift.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    eprintln!(
+        "floating box, {}: fluid lift {mean:.4} N (steps {lo:.4} to {hi:.4}) against the weight {weight:.4} N",
+        method.name()
+    );
+    assert!((mean - weight).abs() <= 0.03 * weight, "{}: lift {mean:.4} N, weight {weight:.4} N", method.name());
     let s = body_series(&sim, "box");
     // "After settling": the last 0.3 s. Archimedes: half the height under water.
     let late: Vec<_> = s.iter().filter(|(t, _)| *t >= 0.9).collect();

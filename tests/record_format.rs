@@ -34,6 +34,9 @@ fn frame(t: f64) -> Snapshot {
                 state: state.clone(),
                 links: Default::default(),
                 tree: None,
+                fluid_force: [0.0; 3],
+                fluid_torque: [0.0; 3],
+                shapes: Default::default(),
             },
             BodyPose {
                 frame: "pillar".into(),
@@ -42,8 +45,12 @@ fn frame(t: f64) -> Snapshot {
                 state,
                 links: Default::default(),
                 tree: None,
+                fluid_force: [0.0; 3],
+                fluid_torque: [0.0; 3],
+                shapes: Default::default(),
             },
         ],
+        tank: [[0.0; 3], [0.3, 0.2, 0.4]],
     }
 }
 

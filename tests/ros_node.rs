@@ -50,3 +50,11 @@ fn issue_21_the_node_logs_to_rosout_at_its_log_level() {
     assert!(ok, "tests/ros/rosout_test.sh failed:\n{log}");
     assert!(log.contains("rosout_client: all checks passed"), "{log}");
 }
+
+#[test]
+fn issue_21_probes_and_fluid_wrenches_are_on_topics_as_the_report_has_them() {
+    let venv = ros_venv();
+    let (ok, log) = ros_script_in_netns("probe_test.sh", &[venv.into()]);
+    println!("{log}");
+    assert!(ok && log.contains("probe_client: all checks passed"), "tests/ros/probe_test.sh failed:\n{log}");
+}

@@ -23,6 +23,7 @@ from geometry_msgs.msg import PoseArray
 from tf2_msgs.msg import TFMessage
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
+from visualization_msgs.msg import Marker, MarkerArray
 from std_srvs.srv import Empty, SetBool
 from rcl_interfaces.srv import (
     DescribeParameters, GetParameters, ListParameters, SetParameters, SetParametersAtomically,
@@ -68,6 +69,8 @@ class Client(Node):
         self.create_subscription(TFMessage, "/tf", lambda m: self.add(self.tf, m), reliable)
         self.create_subscription(TFMessage, "/tf_static", lambda m: self.add(self.tf_static, m), latched)
         self.create_subscription(Clock, "/clock", lambda m: self.add(self.clock, m), reliable)
+        self.markers = []
+        self.create_subscription(MarkerArray, f"{base}/markers", lambda m: self.add(self.markers, m), reliable)
         self.cli = {}
         for name, t in [("get_simulator_features", GetSimulatorFeatures), ("spawn_entity", SpawnEntity),
                         ("delete_entity", DeleteEntity), ("get_entities", GetEntities),
@@ -234,6 +237,23 @@ def main_full(c, n_fluid, dt):
     st = c.wait_for("tf_static", lambda: c.tf_static[-1][1] if c.tf_static else None)
     check([t.child_frame_id for t in st.transforms] == ["pillar"], f"/tf_static has the pillar")
     check(abs(st.transforms[0].transform.translation.x - 0.27) < 1e-6, "the pillar's static transform is where the scene puts it")
+
+    # --- markers (issue 21): DELETEALL, the tank's edges, one marker per body shape at the body's pose
+    ma = c.wait_for("a marker array", lambda: c.markers[-1][1] if c.markers else None)
+    kinds = [(m.ns, m.type, m.action) for m in ma.markers]
+    check(kinds[0][2] == Marker.DELETEALL, f"the array starts with DELETEALL: {kinds[:1]}")
+    tank = [m for m in ma.markers if m.ns == "tank"]
+    check(len(tank) == 1 and tank[0].type == Marker.LINE_LIST and len(tank[0].points) == 24, "the tank: its 12 edges")
+    by_ns = {m.ns: m for m in ma.markers[1:] if m.ns != "tank"}
+    check(set(by_ns) == {"box", "pillar"} and by_ns["box"].type == Marker.CUBE and by_ns["pillar"].type == Marker.CYLINDER,
+          f"one marker per body shape: {sorted((k, v.type) for k, v in by_ns.items())}")
+    box_m = by_ns["box"]
+    check(abs(box_m.scale.x - 0.06) < 1e-9 and abs(by_ns["pillar"].scale.z - 0.2) < 1e-9, "markers sized as the shapes")
+    same_time = c.wait_for("/tf of the marker array's time", lambda: next((t for _, m in c.tf for t in m.transforms
+                                                                          if t.child_frame_id == "box"
+                                                                          and stamp(t.header) == stamp(box_m.header)), None))
+    tp, mp = same_time.transform.translation, box_m.pose.position
+    check(max(abs(tp.x - mp.x), abs(tp.y - mp.y), abs(tp.z - mp.z)) < 1e-9, f"the box's marker is at the box's pose: {mp.x:.4f} {mp.y:.4f} {mp.z:.4f}")
 
     # --- features and entities
     f = c.call("get_simulator_features", GetSimulatorFeatures.Request()).features

@@ -109,6 +109,9 @@ ros-std-msgs==5.5.1
 ros-std-srvs==5.5.1
 ros-sensor-msgs==5.5.1
 ros-geometry-msgs==5.5.1
+ros-nav-msgs==5.5.1
+ros-diagnostic-msgs==5.5.1
+ros-visualization-msgs==5.5.1
 ros-rosgraph-msgs==2.3.0
 ros-builtin-interfaces==2.3.0
 ros-rcl-interfaces==2.3.0

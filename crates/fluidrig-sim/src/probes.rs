@@ -27,6 +27,23 @@ pub enum ProbeValues {
     Bodies(Vec<BodyState>),
 }
 
+/// One sample of a probe, as the node publishes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeSample {
+    /// The probe's index in the scene's list.
+    pub probe: usize,
+    pub t: f64,
+    pub value: SampleValue,
+}
+
+/// A sample's value, by the probe's kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SampleValue {
+    Scalar(f64),
+    Stats(FluidStats),
+    Body(BodyState),
+}
+
 struct Scheduled {
     probe: Probe,
     /// Index of the next sample: it is due at t = next / rate.
@@ -125,6 +142,27 @@ impl ProbeSet {
     /// The recorded series, in scene order.
     pub fn series(&self) -> Vec<ProbeSeries> {
         self.scheduled.iter().map(|s| s.series.clone()).collect()
+    }
+
+    /// The probes: name, kind, and for a `body_state` probe its body.
+    pub fn probes(&self) -> impl Iterator<Item = &Probe> {
+        self.scheduled.iter().map(|s| &s.probe)
+    }
+
+    /// The samples recorded since the last call, in time order per probe, and forgets
+    /// them: the node's probes, which must not keep every sample of a long run.
+    pub fn drain_samples(&mut self) -> Vec<ProbeSample> {
+        let mut out = Vec::new();
+        for (probe, s) in self.scheduled.iter_mut().enumerate() {
+            let t = std::mem::take(&mut s.series.t);
+            let values: Vec<SampleValue> = match &mut s.series.value {
+                ProbeValues::Scalar(v) => std::mem::take(v).into_iter().map(SampleValue::Scalar).collect(),
+                ProbeValues::Stats(v) => std::mem::take(v).into_iter().map(SampleValue::Stats).collect(),
+                ProbeValues::Bodies(v) => std::mem::take(v).into_iter().map(SampleValue::Body).collect(),
+            };
+            out.extend(t.into_iter().zip(values).map(|(t, value)| ProbeSample { probe, t, value }));
+        }
+        out
     }
 }
 

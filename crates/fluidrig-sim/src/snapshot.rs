@@ -2,7 +2,7 @@
 //! the [`Simulation`] so that the ROS side and the recorder turn it into messages on
 //! their own threads (shared as an `Arc`), while the physics goes on.
 
-use crate::assets::LinkTree;
+use crate::assets::{LinkTree, ShapeSource};
 use crate::coupling::BodyState;
 use crate::sim::Simulation;
 use nalgebra::Isometry3;
@@ -73,6 +73,12 @@ pub struct BodyPose {
     pub links: Arc<Vec<(String, Isometry3<f64>)>>,
     /// A URDF's link tree, on its root group.
     pub tree: Option<Arc<LinkTree>>,
+    /// The fluid's force on the body from the last force pass (N), and its torque
+    /// about the body's frame origin (N m), both in world axes.
+    pub fluid_force: [f64; 3],
+    pub fluid_torque: [f64; 3],
+    /// Its collision shapes in its frame.
+    pub shapes: Arc<Vec<(Isometry3<f64>, ShapeSource)>>,
 }
 
 /// The state at one instant.
@@ -84,6 +90,8 @@ pub struct Snapshot {
     /// `None` when nobody needs the fluid (no cloud subscriber, no recorder).
     pub fluid: Option<FluidSnapshot>,
     pub bodies: Vec<BodyPose>,
+    /// The tank's inner box, lowest and highest corner.
+    pub tank: [[f64; 3]; 2],
 }
 
 impl Snapshot {
@@ -109,17 +117,26 @@ impl Snapshot {
         });
         let mut bodies = Vec::new();
         if let Some(c) = &sim.coupling {
+            let w = &sim.world;
             for (i, b) in c.bodies.iter().enumerate() {
+                let state = c.state(i);
+                let [f, t_com] = w.body_forces.get(i).copied().unwrap_or_default();
+                let com = w.body_com.get(i).map_or(nalgebra::Vector3::zeros(), |c| c.map(|x| x as f64));
+                let origin = nalgebra::Vector3::from(state.position_m);
+                let torque = t_com + (com - origin).cross(&f);
                 bodies.push(BodyPose {
                     frame: b.name.clone(),
                     entity_root: !b.name.contains('/'),
                     dynamic: b.dynamic,
-                    state: c.state(i),
+                    state,
                     links: b.links.clone(),
                     tree: b.tree.clone(),
+                    fluid_force: f.into(),
+                    fluid_torque: torque.into(),
+                    shapes: b.shapes.clone(),
                 });
             }
         }
-        Snapshot { t: sim.t, steps: sim.steps, fluid, bodies }
+        Snapshot { t: sim.t, steps: sim.steps, fluid, bodies, tank: [sim.scene.container.min, sim.scene.container.max] }
     }
 }

@@ -65,6 +65,8 @@ pub struct CoupledBody {
     pub links: Arc<Vec<(String, Isometry3<f64>)>>,
     /// A URDF's link tree, on its root group.
     pub tree: Option<Arc<LinkTree>>,
+    /// Its collision shapes in its frame (for markers).
+    pub shapes: Arc<Vec<(Isometry3<f64>, ShapeSource)>>,
 }
 
 /// How a body's boundary particles are made: mesh and package folders, the kernel and
@@ -275,6 +277,7 @@ impl Coupling {
             }
         };
         for g in groups {
+            let group_shapes = Arc::new(g.shapes.clone());
             let mut colliders = Vec::new();
             let mut local: Vec<GVec> = Vec::new();
             let mut shapes = Vec::new();
@@ -353,6 +356,7 @@ impl Coupling {
                 reach,
                 links: g.links,
                 tree: g.tree,
+                shapes: group_shapes,
             });
         }
         for j in joints {

@@ -61,6 +61,9 @@ pub struct Frame {
     pub(crate) layout: CloudLayout,
 }
 
+/// Probe samples for the ROS side: the probe, the time, the value.
+pub type ProbeBatch = Vec<(fluidrig_sim::scene::Probe, f64, fluidrig_sim::probes::SampleValue)>;
+
 /// The first time on the grid k / rate after `t` (a frame time reached within rounding,
 /// t summing many steps, counts as passed).
 pub fn next_frame_time(t: f64, rate: f64) -> f64 {
@@ -109,6 +112,11 @@ pub struct Physics {
     /// same time in a row (none while paused). Ticks the ROS side has not taken are
     /// dropped, never queued without bound.
     pub(crate) clock: Option<async_channel::Sender<f64>>,
+    /// Where the probes' samples go (the ROS side publishes them). The physics thread
+    /// keeps none: a long run must not grow with its samples. Batches the ROS side has
+    /// not taken are dropped and counted.
+    pub(crate) probe_samples: Option<async_channel::Sender<ProbeBatch>>,
+    pub(crate) probe_batches_dropped: Arc<AtomicU64>,
     /// The next `/clock` tick and the last time sent.
     next_clock: f64,
     last_clock: Option<f64>,
@@ -161,6 +169,8 @@ impl Physics {
             offered: Arc::new(AtomicU64::new(0)),
             republish_hz: None,
             clock: None,
+            probe_samples: None,
+            probe_batches_dropped: Arc::new(AtomicU64::new(0)),
             next_clock: t,
             last_clock: None,
             recorder: None,
@@ -244,11 +254,29 @@ impl Physics {
         self.next_clock = next_frame_time(t, self.config.clock_rate);
     }
 
+    /// Hands the probes' new samples to the ROS side (and forgets them).
+    fn forward_probes(&mut self) {
+        let samples = self.sim.probes.drain_samples();
+        if let (false, Some(tx)) = (samples.is_empty(), &self.probe_samples) {
+            let probes: Vec<_> = self.sim.probes.probes().cloned().collect();
+            let batch =
+                samples.into_iter().filter_map(|s| Some((probes.get(s.probe)?.clone(), s.t, s.value))).collect();
+            match tx.try_send(batch) {
+                Ok(()) => {}
+                Err(async_channel::TrySendError::Full(_)) => {
+                    self.probe_batches_dropped.fetch_add(1, Ordering::Relaxed);
+                }
+                Err(async_channel::TrySendError::Closed(_)) => self.quit = true,
+            }
+        }
+    }
+
     /// One step; a blow-up pauses the run and is kept in `last_error`.
     pub fn step(&mut self) -> Result<(), SimError> {
         match self.sim.step(f64::INFINITY) {
             Ok(_) => {
                 self.tick_clock(false);
+                self.forward_probes();
                 Ok(())
             }
             Err(e) => {
@@ -263,6 +291,7 @@ impl Physics {
     /// `/clock` tick at its time).
     pub fn publish(&mut self) {
         self.tick_clock(true);
+        self.forward_probes();
         let clouds = self.want_cloud.load(Ordering::Relaxed) || self.recorder.is_some();
         let fields = clouds.then_some(self.config.point_fields.as_slice());
         let frame = Frame {

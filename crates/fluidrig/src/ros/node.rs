@@ -134,11 +134,13 @@ pub fn run(
     let (frames_tx, frames_rx) = async_channel::bounded::<Frame>(2);
     // Ticks wait here while the ROS side is busy: 0.64 s of simulated time at 100 Hz.
     let (clock_tx, clock_rx) = async_channel::bounded::<f64>(64);
+    let (probes_tx, probes_rx) = async_channel::bounded::<crate::app::ProbeBatch>(256);
     let want_cloud = Arc::new(AtomicBool::new(false));
     let state = if config.start_paused { RunState::Paused } else { RunState::Playing };
     let mut physics = Physics::new(sim, scene, state, config.clone(), frames_tx, want_cloud.clone());
     physics.republish_hz = republish_hz;
     physics.clock = Some(clock_tx);
+    physics.probe_samples = Some(probes_tx);
     if let Some(r) = record {
         let names = Topic::ALL.iter().map(|t| ros.resolve(t.name(), &node_name)).collect();
         physics.recorder = Some(start_recorder(r, &config, names, &node.borrow())?);
@@ -179,11 +181,18 @@ pub fn run(
             publishers.publish_clock(t);
         }
     };
+    let probes_task = async {
+        while let Ok(batch) = probes_rx.recv().await {
+            let frame = world.lock().map(|w| w.clone()).unwrap_or_else(|_| "world".into());
+            publishers.publish_probes(&node, batch, &frame);
+        }
+    };
     let params_task = apply_parameters(&handle, param_rx, &world);
     let why = futures::executor::block_on(async {
         futures::select! {
             _ = parameter_servers.serve(&node, &checker).fuse() => "parameter services closed".to_string(),
             _ = clock_task.fuse() => "the physics thread stopped".to_string(),
+            _ = probes_task.fuse() => "the physics thread stopped".to_string(),
             why = stop_rx.recv().fuse() => why.unwrap_or("stop").to_string(),
             _ = frames_task.fuse() => "the physics thread stopped".to_string(),
             _ = params_task.fuse() => "parameters closed".to_string(),

@@ -1,14 +1,21 @@
 //! The node's publishers, and one frame published on them: its messages made from
 //! the frame's snapshot, the clouds packed only when someone subscribes. A URDF
-//! entity gets two topics of its own while it exists, `ENTITY/robot_description`
-//! (latched) and `ENTITY/joint_states`.
+//! entity gets topics of its own, `ENTITY/robot_description` (latched) and, with moving
+//! joints, `ENTITY/joint_states`; the fluid's load on every body goes on `fluid/wrench`
+//! and each probe on `probes/NAME`, both only while someone subscribes.
 
 use super::args::RosArgs;
 use super::dds::create_publisher;
 use crate::app::Frame;
+use crate::app::ProbeBatch;
 use crate::msgs::cloud::{PointCloud2, Time};
+use crate::msgs::markers::markers;
+use crate::msgs::probes::{fluid_wrench, probe_message, probe_type, ProbeMessage};
 use crate::msgs::topics::{FrameMessages, Qos, Topic};
-use crate::msgs::{Clock, JointState, PoseArray, StringMsg, TfMessage};
+use crate::msgs::{
+    Clock, DiagnosticArray, Float64, FluidPressure, JointState, MarkerArray, Odometry, PoseArray, StringMsg, TfMessage,
+    WrenchStamped,
+};
 use ros2_client::{Node, Publisher};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -17,8 +24,32 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 /// The topics of one URDF entity, and the URDF last sent.
 struct EntityTopics {
     description: Publisher<StringMsg>,
-    joint_states: Publisher<JointState>,
+    /// Made at the entity's first joint state (a URDF with moving joints).
+    joint_states: Option<Publisher<JointState>>,
     sent: String,
+}
+
+/// Entity names that get topics of their own. Each DDS topic the node makes costs it
+/// memory it never gets back (RustDDS and ros2-client keep per-topic and per-writer
+/// state): with a topic per spawned entity, the storm soak's node grew about 10 MiB a
+/// round of 150 fresh names, against 1 MiB without. So topics are made for the first
+/// this many entity names (7 MiB in the soak), kept (and reused) when an entity is
+/// deleted and spawned again, and not made past that (said once).
+pub const ENTITY_TOPICS_MAX: usize = 64;
+
+/// A probe's publisher, typed by its kind ([`crate::msgs::probes`]).
+enum ProbePublisher {
+    Pressure(Publisher<FluidPressure>),
+    Length(Publisher<Float64>),
+    Body(Publisher<Odometry>),
+    Stats(Publisher<DiagnosticArray>),
+}
+
+/// A topic made on demand: its publisher and resolved name (to ask DDS discovery
+/// whether anyone subscribes).
+struct Outlet<P> {
+    publisher: P,
+    topic: String,
 }
 
 /// The publishers of the node's topics.
@@ -35,6 +66,14 @@ pub struct Publishers {
     cloud_failures: AtomicU64,
     /// Per URDF entity, its own topics (made on the entity's first frame, dropped with it).
     entities: RefCell<HashMap<String, EntityTopics>>,
+    /// `fluid/wrench`: one message per body (its TF frame in the header) per frame.
+    wrench: Outlet<Publisher<WrenchStamped>>,
+    /// `markers`: the tank and the bodies' shapes, every frame while subscribed.
+    markers: Outlet<Publisher<MarkerArray>>,
+    /// Whether the entity topic limit was reported.
+    entity_cap_said: std::cell::Cell<bool>,
+    /// Per probe (by name), its topic, made at its first sample.
+    probes: RefCell<HashMap<String, Outlet<ProbePublisher>>>,
     /// How relative names resolve (namespace, remaps) and the node's name.
     ros: RosArgs,
     node_name: String,
@@ -59,6 +98,16 @@ impl Publishers {
         let tf_static = create_publisher(node, &n, ty, q)?;
         let (n, ty, q) = make(Topic::Clock);
         let clock = create_publisher(node, &n, ty, q)?;
+        let topic = ros.resolve("markers", node_name);
+        let markers = Outlet {
+            publisher: create_publisher(node, &topic, ("visualization_msgs", "MarkerArray"), Qos::DEFAULT)?,
+            topic,
+        };
+        let topic = ros.resolve("fluid/wrench", node_name);
+        let wrench = Outlet {
+            publisher: create_publisher(node, &topic, ("geometry_msgs", "WrenchStamped"), Qos::DEFAULT)?,
+            topic,
+        };
         Ok(Publishers {
             cloud,
             poses,
@@ -68,6 +117,10 @@ impl Publishers {
             cloud_topic,
             cloud_failures: AtomicU64::new(0),
             entities: RefCell::default(),
+            wrench,
+            markers,
+            entity_cap_said: std::cell::Cell::new(false),
+            probes: RefCell::default(),
             ros: ros.clone(),
             node_name: node_name.to_string(),
             last_tf: RefCell::new(None),
@@ -110,11 +163,23 @@ impl Publishers {
         if f.bodies_changed {
             self.update_entities(node, &m.descriptions);
         }
-        let entities = self.entities.borrow();
+        self.publish_wrenches(node, f, stamp);
+        if node.borrow().subscription_count(&self.markers.topic) > 0 {
+            let _ = self.markers.publisher.publish(markers(&f.snapshot, &f.layout.frame_id));
+        }
+        let mut entities = self.entities.borrow_mut();
         for (entity, mut js) in m.joint_states {
-            if let Some(t) = entities.get(&entity) {
+            let Some(t) = entities.get_mut(&entity) else { continue };
+            if t.joint_states.is_none() {
+                let topic = self.ros.resolve(&format!("{entity}/joint_states"), &self.node_name);
+                match create_publisher(&mut node.borrow_mut(), &topic, ("sensor_msgs", "JointState"), Qos::DEFAULT) {
+                    Ok(p) => t.joint_states = Some(p),
+                    Err(e) => crate::warn!("entity `{entity}`: no joint_states topic: {e}"),
+                }
+            }
+            if let Some(p) = &t.joint_states {
                 js.header.stamp = stamp;
-                let _ = t.joint_states.publish(js);
+                let _ = p.publish(js);
             }
         }
         sent
@@ -133,20 +198,35 @@ impl Publishers {
         stamp
     }
 
-    /// Makes the topics of entities new since the last change (and sends their URDF),
-    /// sends a URDF that changed (an entity deleted and spawned again) and drops the
-    /// topics of entities that are gone.
+    /// Makes the topics of URDF entities new since the last change (up to
+    /// [`ENTITY_TOPICS_MAX`] names), and sends each one's URDF when it is not the one
+    /// last sent on its topic (a first frame, or a name spawned again with another URDF).
     fn update_entities(&self, node: &RefCell<Node>, descriptions: &[(String, String)]) {
         let mut entities = self.entities.borrow_mut();
-        entities.retain(|name, _| descriptions.iter().any(|(n, _)| n == name));
         for (name, text) in descriptions {
             if !entities.contains_key(name) {
-                match self.entity_topics(&mut node.borrow_mut(), name) {
-                    Ok(t) => {
-                        entities.insert(name.clone(), t);
+                if entities.len() >= ENTITY_TOPICS_MAX {
+                    if !self.entity_cap_said.replace(true) {
+                        crate::warn!(
+                            "entity `{name}` and later ones get no robot_description or joint_states topic: \
+                             {ENTITY_TOPICS_MAX} entity names have them already"
+                        );
+                    }
+                    continue;
+                }
+                let topic = self.ros.resolve(&format!("{name}/robot_description"), &self.node_name);
+                // As robot_state_publisher offers it: latched for late subscribers
+                // (rviz2's RobotModel).
+                let latched = Qos { reliable: true, transient_local: true, depth: 1 };
+                match create_publisher(&mut node.borrow_mut(), &topic, ("std_msgs", "String"), latched) {
+                    Ok(description) => {
+                        entities.insert(
+                            name.clone(),
+                            EntityTopics { description, joint_states: None, sent: String::new() },
+                        );
                     }
                     Err(e) => {
-                        crate::warn!("entity `{name}`: no robot_description or joint_states topic: {e}");
+                        crate::warn!("entity `{name}`: no robot_description topic: {e}");
                         continue;
                     }
                 }
@@ -160,16 +240,54 @@ impl Publishers {
         }
     }
 
-    fn entity_topics(&self, node: &mut Node, entity: &str) -> anyhow::Result<EntityTopics> {
-        let name = |topic: &str| self.ros.resolve(&format!("{entity}/{topic}"), &self.node_name);
-        // As robot_state_publisher offers them: the description latched for late
-        // subscribers (rviz2's RobotModel), joint states reliable.
-        let latched = Qos { reliable: true, transient_local: true, depth: 1 };
-        Ok(EntityTopics {
-            description: create_publisher(node, &name("robot_description"), ("std_msgs", "String"), latched)?,
-            joint_states: create_publisher(node, &name("joint_states"), ("sensor_msgs", "JointState"), Qos::DEFAULT)?,
-            sent: String::new(),
-        })
+    /// Each body's fluid wrench on `fluid/wrench`, when someone subscribes.
+    fn publish_wrenches(&self, node: &RefCell<Node>, f: &Frame, stamp: Time) {
+        if f.snapshot.bodies.is_empty() || node.borrow().subscription_count(&self.wrench.topic) == 0 {
+            return;
+        }
+        for b in &f.snapshot.bodies {
+            let _ = self.wrench.publisher.publish(fluid_wrench(b, stamp));
+        }
+    }
+
+    /// Publishes probe samples on `probes/NAME` (each topic made at its probe's first
+    /// sample), to the topics someone subscribes to.
+    pub fn publish_probes(&self, node: &RefCell<Node>, batch: ProbeBatch, world_frame: &str) {
+        let mut probes = self.probes.borrow_mut();
+        for (probe, t, value) in batch {
+            if !probes.contains_key(&probe.name) {
+                let topic = self.ros.resolve(&format!("probes/{}", probe.name), &self.node_name);
+                let ty = probe_type(&probe);
+                let n = &mut node.borrow_mut();
+                let made = match ty.1 {
+                    "FluidPressure" => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Pressure),
+                    "Float64" => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Length),
+                    "Odometry" => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Body),
+                    _ => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Stats),
+                };
+                match made {
+                    Ok(publisher) => {
+                        probes.insert(probe.name.clone(), Outlet { publisher, topic });
+                    }
+                    Err(e) => {
+                        crate::warn!("probe `{}`: no topic: {e}", probe.name);
+                        continue;
+                    }
+                }
+            }
+            let Some(o) = probes.get(&probe.name) else { continue };
+            if node.borrow().subscription_count(&o.topic) == 0 {
+                continue;
+            }
+            let _ = match (&o.publisher, probe_message(&probe, t, &value, world_frame)) {
+                (ProbePublisher::Pressure(p), ProbeMessage::Pressure(m)) => p.publish(m).is_ok(),
+                (ProbePublisher::Length(p), ProbeMessage::Length(m)) => p.publish(m).is_ok(),
+                (ProbePublisher::Body(p), ProbeMessage::Body(m)) => p.publish(m).is_ok(),
+                (ProbePublisher::Stats(p), ProbeMessage::Stats(m)) => p.publish(m).is_ok(),
+                // A scene set while running reused a probe's name with another kind.
+                _ => false,
+            };
+        }
     }
 
     /// Publishes simulated time `t` on `/clock`.
