@@ -6,12 +6,12 @@
 //! one vanish.
 
 use super::cloud::{Header, Time};
-use super::topics::to_msg_pose;
+use super::topics::isometry;
 use super::{ColorRgba, Marker, MarkerArray, Pose, Quaternion, Vector3};
 use fluidrig_sim::assets::ShapeSource;
 use fluidrig_sim::snapshot::Snapshot;
 use fluidrig_sph::sampling::level_set::Primitive;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::Isometry3;
 
 /// `visualization_msgs/Marker` types and actions used here.
 pub mod kind {
@@ -30,14 +30,6 @@ const TANK: ColorRgba = ColorRgba { r: 0.2, g: 0.3, b: 0.9, a: 1.0 };
 fn pose_of(iso: &Isometry3<f64>) -> Pose {
     let (t, q) = (iso.translation.vector, iso.rotation);
     Pose { position: Vector3 { x: t.x, y: t.y, z: t.z }, orientation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w } }
-}
-
-fn isometry(p: &Pose) -> Isometry3<f64> {
-    let (t, q) = (&p.position, &p.orientation);
-    Isometry3::from_parts(
-        Translation3::new(t.x, t.y, t.z),
-        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
-    )
 }
 
 /// The markers of `snap` in `world_frame`.
@@ -69,7 +61,7 @@ pub fn markers(snap: &Snapshot, world_frame: &str) -> MarkerArray {
         ..base("tank", 0)
     });
     for b in &snap.bodies {
-        let at = isometry(&to_msg_pose(&b.state));
+        let at = isometry(&b.state);
         for (k, (in_body, shape)) in b.shapes.iter().enumerate() {
             let mut m = Marker {
                 pose: pose_of(&(at * in_body)),

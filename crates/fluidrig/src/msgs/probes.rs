@@ -10,7 +10,7 @@
 //! | `fluid_stats` | `diagnostic_msgs/DiagnosticArray` (one status, a key per field) |
 
 use super::cloud::{Header, Time};
-use super::topics::to_msg_pose;
+use super::topics::{isometry, to_msg_pose};
 use super::{
     DiagnosticArray, DiagnosticStatus, Float64, FluidPressure, KeyValue, Odometry, Twist, Vector3, Wrench,
     WrenchStamped,
@@ -18,7 +18,6 @@ use super::{
 use fluidrig_sim::probes::SampleValue;
 use fluidrig_sim::scene::{Probe, ProbeKind};
 use fluidrig_sim::snapshot::BodyPose;
-use nalgebra::{Quaternion, UnitQuaternion};
 
 /// One probe sample as its topic carries it.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,10 +36,6 @@ pub fn probe_type(probe: &Probe) -> (&'static str, &'static str) {
         ProbeKind::BodyState { .. } => ("nav_msgs", "Odometry"),
         ProbeKind::FluidStats => ("diagnostic_msgs", "DiagnosticArray"),
     }
-}
-
-fn rotation(q: [f64; 4]) -> UnitQuaternion<f64> {
-    UnitQuaternion::new_normalize(Quaternion::new(q[3], q[0], q[1], q[2]))
 }
 
 fn vector(v: nalgebra::Vector3<f64>) -> Vector3 {
@@ -63,7 +58,7 @@ pub fn probe_message(probe: &Probe, t: f64, value: &SampleValue, world_frame: &s
                 _ => String::new(),
             };
             // nav_msgs/Odometry's twist is in the child frame: the body's axes.
-            let to_body = rotation(b.orientation_xyzw).inverse();
+            let to_body = isometry(b).rotation.inverse();
             let twist = Twist {
                 linear: vector(to_body * nalgebra::Vector3::from(b.linear_velocity_m_s)),
                 angular: vector(to_body * nalgebra::Vector3::from(b.angular_velocity_rad_s)),
@@ -108,7 +103,7 @@ pub fn body_frame(b: &BodyPose) -> String {
 
 /// The fluid's force and torque on `b` (about its frame origin), in the body's frame.
 pub fn fluid_wrench(b: &BodyPose, stamp: Time) -> WrenchStamped {
-    let to_body = rotation(b.state.orientation_xyzw).inverse();
+    let to_body = isometry(&b.state).rotation.inverse();
     WrenchStamped {
         header: Header { stamp, frame_id: body_frame(b) },
         wrench: Wrench {

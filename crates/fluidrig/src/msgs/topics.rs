@@ -105,7 +105,8 @@ pub fn to_msg_pose(s: &BodyState) -> Pose {
     }
 }
 
-fn isometry(s: &BodyState) -> Isometry3<f64> {
+/// A body's pose as an isometry.
+pub(crate) fn isometry(s: &BodyState) -> Isometry3<f64> {
     let (p, q) = (s.position_m, s.orientation_xyzw);
     Isometry3::from_parts(
         Translation3::new(p[0], p[1], p[2]),

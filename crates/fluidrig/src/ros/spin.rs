@@ -17,9 +17,7 @@ use super::services::serve;
 use ros2_client::parameters::{raw, ParameterDescriptor};
 use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::*;
-use ros2_client::{
-    Message, Name, Node, Parameter, ParameterValue, QosProfile, Server, ServiceMapping, ServiceTypeName,
-};
+use ros2_client::{Message, Name, Node, Parameter, ParameterValue, QosProfile, Server, ServiceMapping};
 use std::cell::RefCell;
 
 /// The node's parameter services under its own name (`/NODE/get_parameters`, ...).
@@ -32,18 +30,17 @@ pub struct ParameterServers {
     describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
 }
 
-/// One parameter server `FQN/SERVICE` of type `rcl_interfaces/TYPE`.
+/// One parameter server `FQN/SERVICE` of type `rcl_interfaces/TYPE`, with the QoS of
+/// rclcpp's parameter services (reliable, volatile, keep last).
 fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
     node: &mut Node,
     mapping: ServiceMapping,
     fqn: &str,
     (service, ty): (&str, &str),
 ) -> anyhow::Result<Server<Req, Resp>> {
-    // rclcpp's parameter services: reliable, volatile, keep last.
     let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 100 });
-    let name = Name::new(fqn, service).map_err(|e| anyhow::anyhow!("service {fqn}/{service}: {e:?}"))?;
-    node.create_server::<Req, Resp>(mapping, &name, &ServiceTypeName::new("rcl_interfaces", ty), qos.clone(), qos)
-        .map_err(|e| anyhow::anyhow!("service {name}: {e:?}"))
+    let name = Name::new(fqn, service).map_err(|e| anyhow::anyhow!("service {fqn}/{service}: {e:?}"));
+    super::services::server(node, mapping, &qos, name, ("rcl_interfaces", ty))
 }
 
 impl ParameterServers {

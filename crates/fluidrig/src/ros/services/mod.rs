@@ -68,17 +68,6 @@ impl Servers {
         qos: &QosProfile,
         name_of: impl Fn(&str) -> anyhow::Result<Name>,
     ) -> anyhow::Result<Servers> {
-        fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
-            node: &mut Node,
-            mapping: ServiceMapping,
-            qos: &QosProfile,
-            name: anyhow::Result<Name>,
-            (pkg, ty): (&str, &str),
-        ) -> anyhow::Result<Server<Req, Resp>> {
-            let name = name?;
-            node.create_server::<Req, Resp>(mapping, &name, &ServiceTypeName::new(pkg, ty), qos.clone(), qos.clone())
-                .map_err(|e| anyhow::anyhow!("service {name}: {e:?}"))
-        }
         const SI: &str = "simulation_interfaces";
         let n = |s: &str| name_of(&format!("~/{s}"));
         Ok(Servers {
@@ -114,6 +103,19 @@ impl Servers {
             serve("pause", &self.pause, |r| pause::answer(s, r)),
         );
     }
+}
+
+/// A server of `pkg/Type` on `name` (the node's and the parameter services).
+pub(super) fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
+    node: &mut Node,
+    mapping: ServiceMapping,
+    qos: &QosProfile,
+    name: anyhow::Result<Name>,
+    (pkg, ty): (&str, &str),
+) -> anyhow::Result<Server<Req, Resp>> {
+    let name = name?;
+    node.create_server::<Req, Resp>(mapping, &name, &ServiceTypeName::new(pkg, ty), qos.clone(), qos.clone())
+        .map_err(|e| anyhow::anyhow!("service {name}: {e:?}"))
 }
 
 /// Serves `server`, answering concurrent calls concurrently.
