@@ -107,3 +107,19 @@ fn the_sculptures_fixed_link_is_on_tf_static_at_its_joint_origin() {
     assert!(m.joint_states.is_empty(), "no moving joint, no joint states");
     assert_eq!(m.descriptions.len(), 1);
 }
+
+#[test]
+fn markers_show_the_tank_and_every_shape_meshes_included() {
+    use fluidrig::msgs::markers::{kind, markers};
+    let (snap, _) = snapshot("config/scenes/dam_break_sculpture.yaml");
+    let m = markers(&snap, "world");
+    assert_eq!(m.markers[0].action, kind::DELETEALL, "each array replaces the last");
+    let tank: Vec<_> = m.markers.iter().filter(|k| k.ns == "tank").collect();
+    assert_eq!(tank.len(), 1);
+    assert_eq!((tank[0].kind, tank[0].points.len()), (kind::LINE_LIST, 24), "the tank's 12 edges");
+    let shapes: usize = snap.bodies.iter().map(|b| b.shapes.len()).sum();
+    assert_eq!(m.markers.len(), 2 + shapes, "one marker per collision shape");
+    let mesh = m.markers.iter().find(|k| k.kind == kind::MESH_RESOURCE).expect("the sculpture's mesh");
+    let path = mesh.mesh_resource.strip_prefix("file://").expect("a file:// resource");
+    assert!(std::path::Path::new(path).is_file(), "the mesh file exists: {path}");
+}
