@@ -15,11 +15,15 @@ export FLUIDRIG_LOOPBACK_ONLY=1
 LOG=$(mktemp -d)
 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
 N=$!
-# Whatever fails below, the node does not outlive the test.
-trap 'kill -9 "$N" 2>/dev/null || true' EXIT
+# The client in a process group of its own (setsid), with its storm clients and churn
+# subscriber: whatever fails below, neither the node nor any of them outlives the test
+# (a churn subscriber once ran on for half an hour after its parent aborted).
+setsid "$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
+    ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} &
+C=$!
+trap 'kill -9 "$N" 2>/dev/null || true; kill -9 -- -"$C" 2>/dev/null || true' EXIT
 rc=0
-"$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
-    ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} || rc=$?
+wait "$C" || rc=$?
 kill -INT "$N"
 nrc=0; wait "$N" || nrc=$?
 echo "--- node log (last lines) ---"; tail -20 "$LOG/node.log"
