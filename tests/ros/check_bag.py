@@ -64,7 +64,12 @@ def check_with_rosbags(bag, a, fields, store):
             if c.topic == "/fluid/particles":
                 last_cloud = (t, m)
         n = a.frames
-        check(counts["/clock"] == n, f"rosbags: {counts['/clock']} /clock messages, one per frame ({n})")
+        if a.clock_ticks:
+            # The node's recording: /clock as it published it, clock_rate ticks a
+            # simulated second and one at every frame.
+            check(counts["/clock"] >= n, f"rosbags: {counts['/clock']} /clock messages, at least one per frame ({n})")
+        else:
+            check(counts["/clock"] == n, f"rosbags: {counts['/clock']} /clock messages, one per frame ({n})")
         check(counts["/fluid/particles"] == n and counts["/rigid/poses"] == n and counts["/tf"] == n,
               f"rosbags: one cloud, PoseArray and /tf per frame: {counts}")
         check(counts["/tf_static"] == 1, "rosbags: /tf_static once (the bodies never change)")
@@ -90,6 +95,7 @@ def main():
     ap.add_argument("--fields", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--killed", action="store_true")
+    ap.add_argument("--clock-ticks", action="store_true", help="a node's recording: /clock has its ticks too")
     a = ap.parse_args()
     bag = Path(a.bag)
     fields = a.fields.split(",")

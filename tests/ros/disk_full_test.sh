@@ -63,8 +63,8 @@ umount "$W/small"
 "$BIN" reindex "$W/bag"
 frames=$("$PY" -c 'import sys, yaml
 m = yaml.safe_load(open(sys.argv[1] + "/metadata.yaml"))["rosbag2_bagfile_information"]
-print(next(t["message_count"] for t in m["topics_with_message_count"] if t["topic_metadata"]["name"] == "/clock"))' "$W/bag")
+print(next(t["message_count"] for t in m["topics_with_message_count"] if t["topic_metadata"]["name"] == "/rigid/poses"))' "$W/bag")
 echo "the reindexed bag holds $frames frames"
 [ "$frames" -ge 30 ] || { echo "disk_full_test.sh: only $frames frames kept"; exit 1; }
-"$PY" tests/ros/check_bag.py "$W/bag" --frames "$frames" --points "$POINTS" --fields x,y,z,speed --out "$W/last.bin"
+"$PY" tests/ros/check_bag.py "$W/bag" --clock-ticks --frames "$frames" --points "$POINTS" --fields x,y,z,speed --out "$W/last.bin"
 echo "disk_full_test.sh: all checks passed"

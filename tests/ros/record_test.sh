@@ -19,7 +19,7 @@ wait_for() { # FILE TEXT SECONDS
 }
 frames_of() { "$PY" -c 'import sys, yaml
 m = yaml.safe_load(open(sys.argv[1] + "/metadata.yaml"))["rosbag2_bagfile_information"]
-print(next(t["message_count"] for t in m["topics_with_message_count"] if t["topic_metadata"]["name"] == "/clock"))' "$1"; }
+print(next(t["message_count"] for t in m["topics_with_message_count"] if t["topic_metadata"]["name"] == "/rigid/poses"))' "$1"; }
 
 echo "== run --record with a live subscriber"
 "$PY" tests/ros/bag_client.py listen "$W/live.json" --idle 4 > "$W/listen_live.log" 2>&1 &
@@ -35,7 +35,7 @@ cat "$W/node.log"
 [ "$rc" = 0 ] || { echo "record_test.sh: the node exited $rc after SIGINT"; exit 1; }
 grep -q "recorded .* frames" "$W/node.log" || { echo "record_test.sh: the node did not report the recording"; exit 1; }
 wait "$L"; cat "$W/listen_live.log"
-"$PY" tests/ros/check_bag.py "$W/live_bag" --frames "$(frames_of "$W/live_bag")" --points "$POINTS" \
+"$PY" tests/ros/check_bag.py "$W/live_bag" --clock-ticks --frames "$(frames_of "$W/live_bag")" --points "$POINTS" \
     --fields x,y,z,speed --out "$W/live_last.bin"
 "$PY" tests/ros/bag_client.py compare "$W/live_bag" "$W/live.json" --live --min-frames 10
 

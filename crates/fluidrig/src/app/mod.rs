@@ -250,6 +250,9 @@ impl Physics {
         if let Err(async_channel::TrySendError::Closed(_)) = clock.try_send(t) {
             self.quit = true;
         }
+        if let Some(r) = &self.recorder {
+            r.tick(t);
+        }
         self.last_clock = Some(t);
         self.next_clock = next_frame_time(t, self.config.clock_rate);
     }

@@ -38,6 +38,9 @@ pub struct RecordOptions {
     pub(crate) cloud_best_effort: bool,
     /// Written to `metadata.yaml`'s `custom_data`.
     pub(crate) custom_data: BTreeMap<String, String>,
+    /// `/clock` comes from [`Recorder::tick`] (the node's ticks, as it publishes them),
+    /// not one per frame.
+    pub(crate) clock_ticks: bool,
 }
 
 impl RecordOptions {
@@ -52,6 +55,7 @@ impl RecordOptions {
                 .collect(),
             cloud_best_effort: false,
             custom_data: BTreeMap::new(),
+            clock_ticks: false,
         }
     }
 }
@@ -93,12 +97,12 @@ impl std::fmt::Display for Summary {
     }
 }
 
-/// One frame to write: the state, how its clouds are packed (the frame id is the world
-/// frame), and whether `/tf_static` is due.
+/// What to write next: the `/clock` ticks since the last frame, then the frame (the
+/// state, how its clouds are packed, the frame id being the world frame, and whether
+/// `/tf_static` is due), if any.
 struct Entry {
-    snapshot: Arc<Snapshot>,
-    layout: CloudLayout,
-    bodies_changed: bool,
+    ticks: Vec<f64>,
+    frame: Option<(Arc<Snapshot>, CloudLayout, bool)>,
 }
 
 /// The writer thread and the queue to it.
@@ -111,6 +115,8 @@ pub struct Recorder {
     /// long as it takes).
     patience: Option<Duration>,
     dropped: std::cell::Cell<u64>,
+    /// `/clock` ticks waiting for the next frame.
+    ticks: std::cell::RefCell<Vec<f64>>,
 }
 
 impl Recorder {
@@ -126,10 +132,11 @@ impl Recorder {
         custom.insert("recorded_by".into(), format!("fluidrig {}", env!("CARGO_PKG_VERSION")));
         custom.insert("log_time".into(), "simulated time".into());
         let writer = BagWriter::create(&opts.dir, topics, opts.compression, custom)?;
+        let clock_ticks = opts.clock_ticks;
         let (tx, rx) = std::sync::mpsc::sync_channel::<Entry>(QUEUE);
         let thread = std::thread::Builder::new()
             .name("recorder".into())
-            .spawn(move || write_frames(writer, rx))
+            .spawn(move || write_frames(writer, rx, clock_ticks))
             .map_err(|e| BagError::Io { path: opts.dir.clone(), source: e })?;
         Ok(Recorder {
             tx: Some(tx),
@@ -138,6 +145,7 @@ impl Recorder {
             waited: Default::default(),
             patience: None,
             dropped: Default::default(),
+            ticks: Default::default(),
         })
     }
 
@@ -154,7 +162,8 @@ impl Recorder {
     /// the writer has stopped (its error comes from [`Recorder::finish`]).
     pub fn record(&self, snapshot: &Arc<Snapshot>, layout: &CloudLayout, bodies_changed: bool) -> bool {
         let Some(tx) = &self.tx else { return false };
-        let entry = Entry { snapshot: snapshot.clone(), layout: layout.clone(), bodies_changed };
+        let ticks = std::mem::take(&mut *self.ticks.borrow_mut());
+        let entry = Entry { ticks, frame: Some((snapshot.clone(), layout.clone(), bodies_changed)) };
         match tx.try_send(entry) {
             Ok(()) => true,
             Err(TrySendError::Full(f)) => {
@@ -193,8 +202,18 @@ impl Recorder {
         }
     }
 
+    /// A `/clock` tick at simulated time `t` (with [`RecordOptions`]' `clock_ticks`):
+    /// written before the next frame.
+    pub fn tick(&self, t: f64) {
+        self.ticks.borrow_mut().push(t);
+    }
+
     /// Writes what is queued, closes the bag and says what it holds.
     pub fn finish(mut self) -> Result<Summary, BagError> {
+        let ticks = std::mem::take(&mut *self.ticks.borrow_mut());
+        if let (false, Some(tx)) = (ticks.is_empty(), &self.tx) {
+            let _ = tx.send(Entry { ticks, frame: None });
+        }
         self.tx = None;
         let (frames, stats) = match self.thread.take().map(|t| t.join()) {
             Some(Ok(r)) => r?,
@@ -223,27 +242,46 @@ impl Drop for Recorder {
 }
 
 /// The writer thread: frames to messages to the bag, chunks closed by size and time.
-fn write_frames(mut w: BagWriter, rx: Receiver<Entry>) -> Result<(u64, BagStats), BagError> {
+fn write_frames(mut w: BagWriter, rx: Receiver<Entry>, clock_ticks: bool) -> Result<(u64, BagStats), BagError> {
     let index = |t: Topic| Topic::ALL.iter().position(|&a| a == t).unwrap_or(0);
     let (mut frames, mut offset, mut last) = (0u64, 0u64, 0u64);
     let result = loop {
         match rx.recv_timeout(Duration::from_secs_f64(bag::CHUNK_SECONDS / 4.0)) {
-            Ok(Entry { snapshot, layout, bodies_changed }) => {
-                // The published stamp's nanoseconds (its rounding).
-                let stamp = Time::from_secs(snapshot.t).nanos();
-                if stamp + offset < last {
-                    // Time was reset: continue the timeline where it was.
-                    offset = last - stamp;
+            Ok(Entry { ticks, frame }) => {
+                // The published stamp's nanoseconds (its rounding) on the log's timeline.
+                let mut log_of = |t: f64| {
+                    let stamp = Time::from_secs(t).nanos();
+                    if stamp + offset < last {
+                        // Time was reset: continue the timeline where it was.
+                        offset = last - stamp;
+                    }
+                    last = stamp + offset;
+                    last
+                };
+                let mut written = Ok(());
+                for t in ticks {
+                    let log = log_of(t);
+                    written = written.and_then(|()| {
+                        let bytes = crate::msgs::topics::cdr(&crate::msgs::Clock { clock: Time::from_secs(t) })
+                            .map_err(BagError::Input)?;
+                        w.write(index(Topic::Clock), log, &bytes)
+                    });
                 }
-                let log = stamp + offset;
-                last = log;
-                let frame = FrameMessages::of(&snapshot, Some(&layout), &layout.frame_id, bodies_changed);
-                let messages = frame.serialized().map_err(BagError::Input);
-                let written = messages.and_then(|m| m.iter().try_for_each(|(t, bytes)| w.write(index(*t), log, bytes)));
+                if let Some((snapshot, layout, bodies_changed)) = &frame {
+                    let log = log_of(snapshot.t);
+                    let messages = FrameMessages::of(snapshot, Some(layout), &layout.frame_id, *bodies_changed)
+                        .serialized()
+                        .map_err(BagError::Input);
+                    written = written.and_then(|()| messages).and_then(|m| {
+                        m.iter()
+                            .filter(|(t, _)| !(clock_ticks && *t == Topic::Clock))
+                            .try_for_each(|(t, bytes)| w.write(index(*t), log, bytes))
+                    });
+                    frames += 1;
+                }
                 if let Err(e) = written.and_then(|()| w.tick()) {
                     break Err(e);
                 }
-                frames += 1;
             }
             Err(RecvTimeoutError::Timeout) => {
                 if let Err(e) = w.tick() {

@@ -72,6 +72,8 @@ fn start_recorder(
     let mut opts = RecordOptions::new(&dir, compression);
     opts.names = names;
     opts.cloud_best_effort = config.best_effort;
+    // `/clock` as the node publishes it: its ticks, not one per frame.
+    opts.clock_ticks = true;
     opts.custom_data.insert("scene".into(), config.scene.display().to_string());
     opts.custom_data.insert("node".into(), node.fully_qualified_name());
     // A stalled disk must not stall the simulation and its services: a frame waits at
