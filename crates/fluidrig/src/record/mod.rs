@@ -326,6 +326,7 @@ mod tests {
             waited: Default::default(),
             patience: Some(patience),
             dropped: Default::default(),
+            ticks: Default::default(),
         };
         let t0 = Instant::now();
         for _ in 0..QUEUE + 5 {
