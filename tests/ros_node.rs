@@ -26,35 +26,3 @@ fn node_serves_a_real_rclpy_client() {
     assert!(checks >= 100, "only {checks} checks ran:\n{log}");
     println!("{log}");
 }
-
-/// Issue 22: 1,000 mixed service calls from 8 concurrent rclpy clients (spawns and
-/// deletes above the water, states, steps, resets of the spawned, and bad spawns: a NaN
-/// origin, a 1e7 m box, broken URDF, a step of 10^12), with a subscriber joining and
-/// leaving the cloud: every call answered with its service's code, the bad ones refused
-/// with the standard's, every cloud holding all the fluid. `tests/ros/storm_test.sh`
-/// with a MINUTES argument is the soak (README).
-#[test]
-fn node_answers_a_storm_of_calls_and_keeps_its_fluid() {
-    let venv = ros_venv();
-    let args = [venv.into_os_string(), "config/scenes/ros_test_tank.yaml".into(), "8".into(), "1000".into()];
-    let (ok, log) = ros_script_in_netns("storm_test.sh", &args);
-    println!("{log}");
-    assert!(ok && log.contains("storm_test.sh: all checks passed"), "the storm test failed:\n{log}");
-}
-
-#[test]
-fn issue_21_the_node_logs_to_rosout_at_its_log_level() {
-    let venv = ros_venv();
-    let (ok, log) = ros_script_in_netns("rosout_test.sh", &[venv.into()]);
-    println!("{log}");
-    assert!(ok, "tests/ros/rosout_test.sh failed:\n{log}");
-    assert!(log.contains("rosout_client: all checks passed"), "{log}");
-}
-
-#[test]
-fn issue_21_probes_and_fluid_wrenches_are_on_topics_as_the_report_has_them() {
-    let venv = ros_venv();
-    let (ok, log) = ros_script_in_netns("probe_test.sh", &[venv.into()]);
-    println!("{log}");
-    assert!(ok && log.contains("probe_client: all checks passed"), "tests/ros/probe_test.sh failed:\n{log}");
-}

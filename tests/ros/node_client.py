@@ -89,11 +89,10 @@ class Client(Node):
         got = []
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
-        sub = self.create_subscription(msg_type, topic, lambda m: self.add(got, m), qos)
-        try:
-            return self.wait_for(f"a late subscriber's first message on {topic}", lambda: got[0][1] if got else None, timeout)
-        finally:
-            self.destroy_subscription(sub)
+        # Kept, not destroyed: destroying it while the executor's threads wait on it
+        # crashes rclpy's executor ("destruction was requested").
+        self.late_subs = getattr(self, "late_subs", []) + [self.create_subscription(msg_type, topic, lambda m: self.add(got, m), qos)]
+        return self.wait_for(f"a late subscriber's first message on {topic}", lambda: got[0][1] if got else None, timeout)
 
     def tf2_latest(self, child):
         """What a tf2 buffer holds as the latest transform to `child`: the largest stamp,

@@ -15,12 +15,16 @@ export FLUIDRIG_LOOPBACK_ONLY=1
 LOG=$(mktemp -d)
 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
 N=$!
-# The client in a process group of its own (setsid), with its storm clients and churn
-# subscriber: whatever fails below, neither the node nor any of them outlives the test
-# (a churn subscriber once ran on for half an hour after its parent aborted).
-setsid "$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
+# The client in a process group of its own (job control: same session, so the same
+# scheduler autogroup; setsid's new session starved the clients), with its storm
+# clients and churn subscriber: whatever fails below, neither the node nor any of them
+# outlives the test (a churn subscriber once ran on for half an hour after its parent
+# aborted).
+set -m
+"$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
     ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} &
 C=$!
+set +m
 trap 'kill -9 "$N" 2>/dev/null || true; kill -9 -- -"$C" 2>/dev/null || true' EXIT
 rc=0
 wait "$C" || rc=$?

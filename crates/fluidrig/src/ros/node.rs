@@ -125,7 +125,7 @@ pub fn run(
         Name::parse(&full).map_err(|e| anyhow!("topic or service name `{full}`: {e:?}"))
     };
     rosout(&mut node)?;
-    let publishers = Publishers::create(&mut node, &ros, &node_name, config.best_effort)?;
+    let publishers = Publishers::create(&mut node, ctx.domain_participant(), &ros, &node_name, config.best_effort)?;
     let servers = Servers::create(&mut node, mapping, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
     let parameter_servers = ParameterServers::create(&mut node, mapping)?;
 

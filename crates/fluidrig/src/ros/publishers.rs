@@ -16,10 +16,16 @@ use crate::msgs::{
     Clock, DiagnosticArray, Float64, FluidPressure, JointState, MarkerArray, Odometry, PoseArray, StringMsg, TfMessage,
     WrenchStamped,
 };
+use ros2_client::dds::rustdds::DomainParticipant;
 use ros2_client::{Node, Publisher};
 use std::cell::RefCell;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// How often the set of topics with subscribers is read again: a new subscriber gets
+/// its first message at most this much later.
+pub const SUBSCRIBERS_EVERY: Duration = Duration::from_millis(250);
 
 /// The topics of one URDF entity, and the URDF last sent.
 struct EntityTopics {
@@ -74,6 +80,12 @@ pub struct Publishers {
     entity_cap_said: std::cell::Cell<bool>,
     /// Per probe (by name), its topic, made at its first sample.
     probes: RefCell<HashMap<String, Outlet<ProbePublisher>>>,
+    /// DDS's discovered readers, to tell which topics have subscribers: their DDS topic
+    /// names, read at most every [`SUBSCRIBERS_EVERY`] (reading them takes RustDDS's
+    /// discovery lock, and several reads a frame starved the services under a storm of
+    /// participants: 1,000 calls took 42 s against 6 s).
+    participant: DomainParticipant,
+    subscribers: RefCell<(Option<Instant>, HashSet<String>)>,
     /// How relative names resolve (namespace, remaps) and the node's name.
     ros: RosArgs,
     node_name: String,
@@ -84,7 +96,13 @@ pub struct Publishers {
 }
 
 impl Publishers {
-    pub fn create(node: &mut Node, ros: &RosArgs, node_name: &str, best_effort: bool) -> anyhow::Result<Publishers> {
+    pub fn create(
+        node: &mut Node,
+        participant: DomainParticipant,
+        ros: &RosArgs,
+        node_name: &str,
+        best_effort: bool,
+    ) -> anyhow::Result<Publishers> {
         let make = |t: Topic| -> (String, (&'static str, &'static str), Qos) {
             (ros.resolve(t.name(), node_name), t.type_parts(), t.qos(best_effort))
         };
@@ -124,6 +142,8 @@ impl Publishers {
             ros: ros.clone(),
             node_name: node_name.to_string(),
             last_tf: RefCell::new(None),
+            participant,
+            subscribers: RefCell::default(),
         })
     }
 
@@ -131,7 +151,7 @@ impl Publishers {
     /// Returns the clouds sent. The node is borrowed mutably only to make or drop an
     /// entity's topics, never across an await.
     pub fn publish(&self, node: &RefCell<Node>, f: &Frame, want_cloud: &AtomicBool) -> u64 {
-        let subscribed = node.borrow().subscription_count(&self.cloud_topic) > 0;
+        let subscribed = self.subscribed(&self.cloud_topic);
         want_cloud.store(subscribed, Ordering::Relaxed);
         let mut m =
             FrameMessages::of(&f.snapshot, subscribed.then_some(&f.layout), &f.layout.frame_id, f.bodies_changed);
@@ -163,8 +183,8 @@ impl Publishers {
         if f.bodies_changed {
             self.update_entities(node, &m.descriptions);
         }
-        self.publish_wrenches(node, f, stamp);
-        if node.borrow().subscription_count(&self.markers.topic) > 0 {
+        self.publish_wrenches(f, stamp);
+        if self.subscribed(&self.markers.topic) {
             let _ = self.markers.publisher.publish(markers(&f.snapshot, &f.layout.frame_id));
         }
         let mut entities = self.entities.borrow_mut();
@@ -241,8 +261,8 @@ impl Publishers {
     }
 
     /// Each body's fluid wrench on `fluid/wrench`, when someone subscribes.
-    fn publish_wrenches(&self, node: &RefCell<Node>, f: &Frame, stamp: Time) {
-        if f.snapshot.bodies.is_empty() || node.borrow().subscription_count(&self.wrench.topic) == 0 {
+    fn publish_wrenches(&self, f: &Frame, stamp: Time) {
+        if f.snapshot.bodies.is_empty() || !self.subscribed(&self.wrench.topic) {
             return;
         }
         for b in &f.snapshot.bodies {
@@ -276,7 +296,7 @@ impl Publishers {
                 }
             }
             let Some(o) = probes.get(&probe.name) else { continue };
-            if node.borrow().subscription_count(&o.topic) == 0 {
+            if !self.subscribed(&o.topic) {
                 continue;
             }
             let _ = match (&o.publisher, probe_message(&probe, t, &value, world_frame)) {
@@ -288,6 +308,23 @@ impl Publishers {
                 _ => false,
             };
         }
+    }
+
+    /// Whether the fully qualified ROS topic `topic` has a subscriber (anywhere in the
+    /// DDS domain), as of at most [`SUBSCRIBERS_EVERY`] ago.
+    fn subscribed(&self, topic: &str) -> bool {
+        let mut cache = self.subscribers.borrow_mut();
+        if cache.0.is_none_or(|t| t.elapsed() >= SUBSCRIBERS_EVERY) {
+            cache.1 = self
+                .participant
+                .discovered_readers()
+                .into_iter()
+                .map(|r| r.subscription_topic_data.topic_name)
+                .collect();
+            cache.0 = Some(Instant::now());
+        }
+        // ROS topic /a/b is DDS topic rt/a/b.
+        cache.1.contains(&format!("rt/{}", topic.trim_start_matches('/')))
     }
 
     /// Publishes simulated time `t` on `/clock`.
