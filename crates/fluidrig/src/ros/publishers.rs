@@ -148,7 +148,7 @@ impl Publishers {
     }
 
     /// Publishes one frame; its clouds are packed only when someone subscribes to them.
-    /// Returns the clouds sent. The node is borrowed mutably only to make or drop an
+    /// Returns the clouds sent. The node is borrowed mutably only to make an
     /// entity's topics, never across an await.
     pub fn publish(&self, node: &RefCell<Node>, f: &Frame, want_cloud: &AtomicBool) -> u64 {
         let subscribed = self.subscribed(&self.cloud_topic);
