@@ -45,22 +45,37 @@ fn hydrostatic(method: Method) {
     // DFSPH's the residual of its solves (mean density error 0.05 %) and a slosh
     // settling cannot have damped entirely (the samples swing by 2.5 % and average to
     // 0.4 % under DFSPH).
-    let within = |name: &str, s: &fluidrig_sim::probes::ProbeSeries| -> f64 {
+    let near = |name: &str, s: &fluidrig_sim::probes::ProbeSeries, expect: f64, bound: f64| -> f64 {
         let mut worst = 0.0f64;
         for &i in &idx {
             let p = scalars(s)[i];
             assert!(
-                (p - expect_floor).abs() <= 0.03 * expect_floor,
-                "{}: {name} {p:.1} Pa at t = {:.3} s, expected {expect_floor:.1} Pa within 3 %",
+                (p - expect).abs() <= bound * expect,
+                "{}: {name} {p:.1} Pa at t = {:.3} s, expected {expect:.1} Pa within {:.0} %",
                 method.name(),
-                s.t[i]
+                s.t[i],
+                100.0 * bound
             );
-            worst = worst.max((p - expect_floor).abs() / expect_floor);
+            worst = worst.max((p - expect).abs() / expect);
         }
-        eprintln!("{}: {name} within {:.2} % of rho0 g H over the last 0.1 s", method.name(), 100.0 * worst);
+        eprintln!("{}: {name} within {:.2} % of {expect:.1} Pa over the last 0.1 s", method.name(), 100.0 * worst);
         worst
     };
+    let within = |name: &str, s: &fluidrig_sim::probes::ProbeSeries| near(name, s, expect_floor, 0.03);
     within("floor load", load);
+    // Transducer faces (`pressure_sensor`, 4 mm: narrower than the 5 mm spacing, so the
+    // window is the spacing) at the floor's centre, and on a side wall 7.5 mm (1.5
+    // spacings) above the floor, where the window reaches past the wall's edge and only
+    // the part on the wall counts: 4 %, since a window of one spacing holds a few
+    // samples and keeps more of their noise than the 4 cm disc (measured 3.2 % against
+    // 2.8 % under WCSPH). The side wall gets 6 %: along it both this sensor and the
+    // fluid's own extrapolated pressure read 2-6 % above rho0 g (H - z) (measured at
+    // 7.5 to 40 mm up: the settled surface stands a little above the block's top, while
+    // the floor carries the column's weight); here 3.9 % (WCSPH) and 5.2 % (DFSPH).
+    // Closer to the floor the samples carry less than their share of the corner's load
+    // and the sensor reads low (README, "Loads").
+    near("floor sensor", probe(&series, "floor_sensor"), expect_floor, 0.04);
+    near("corner sensor", probe(&series, "corner_sensor"), rho0 * g * (depth - 0.0075), 0.06);
     // The particles' pressure extrapolated to the floor holds it under WCSPH (whose
     // boundary mirrors the particle's pressure). Under DFSPH the boundary takes the
     // particle's pressure once (`boundary_pressure: 1`, the constraint's own

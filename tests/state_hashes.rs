@@ -1,5 +1,5 @@
-//! Same results: every shipped scene (and Martin & Moyce under individual steps and
-//! under DFSPH) is run
+//! Same results: every shipped scene (and Martin & Moyce under individual steps, under
+//! DFSPH and with continuity density) is run
 //! for 0.01 simulated seconds, its settle included, and the state hash (every fluid
 //! particle's id, position and velocity, bit for bit) must equal the one recorded in
 //! `tests/data/state_hashes.txt`. A change meant to leave the physics alone (a move of
@@ -12,6 +12,7 @@ use common::repo_path;
 use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::Simulation;
 use fluidrig_sph::neighbours::SimdPath;
+use fluidrig_sph::wcsph::{Density, DEFAULT_DENSITY_DIFFUSION};
 use std::collections::BTreeMap;
 
 /// Simulated seconds each scene runs after its settle: enough for several steps of
@@ -31,9 +32,13 @@ fn recorded() -> BTreeMap<String, String> {
 }
 
 /// The scene named `name`: a shipped file, `dam_break_martin_moyce_individual` (that
-/// scene with `mode: individual` and its own lambdas and step bounds), or
-/// `dam_break_martin_moyce_dfsph` (solved by DFSPH, [`Scene::with_method`]).
+/// scene with `mode: individual` and its own lambdas and step bounds),
+/// `dam_break_martin_moyce_dfsph` (solved by DFSPH, [`Scene::with_method`]) or
+/// `dam_break_martin_moyce_continuity` (continuity density, [`Scene::with_density`]).
 fn scene(name: &str) -> Scene {
+    if let Some(base) = name.strip_suffix("_continuity").filter(|b| b.ends_with("martin_moyce")) {
+        return scene(base).with_density(Density::Continuity { delta: DEFAULT_DENSITY_DIFFUSION as f32 });
+    }
     if let Some(base) = name.strip_suffix("_dfsph").filter(|b| b.ends_with("martin_moyce")) {
         return scene(base).with_method(Method::dfsph());
     }
@@ -79,6 +84,7 @@ fn every_shipped_scene_is_listed() {
         .collect();
     shipped.push("dam_break_martin_moyce_individual".into());
     shipped.push("dam_break_martin_moyce_dfsph".into());
+    shipped.push("dam_break_martin_moyce_continuity".into());
     shipped.sort();
     assert_eq!(shipped, want.keys().cloned().collect::<Vec<_>>(), "tests/data/state_hashes.txt lists every scene");
 }

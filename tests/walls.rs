@@ -72,6 +72,7 @@ fn fluid_at_rest_in_a_sampled_sphere_sees_rho0_in_its_first_layer_and_stays_insi
         adhesion: 0.0,
         tension: false,
         gravity: Vec3::new(0.0, 0.0, -g as Real),
+        density: Default::default(),
     };
     let n0 = x.len();
     let v = vec![Vec3::zeros(); n0];

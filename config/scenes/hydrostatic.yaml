@@ -33,6 +33,16 @@ probes:
     point_m: [0.05, 0.025, 0.0]
     diameter_m: 0.04
     rate_hz: 50
+  - name: floor_sensor              # a transducer's 4 mm face at the floor's centre
+    kind: pressure_sensor
+    point_m: [0.05, 0.025, 0.0]
+    diameter_m: 0.004
+    rate_hz: 50
+  - name: corner_sensor             # one on a side wall, 7.5 mm above the floor
+    kind: pressure_sensor
+    point_m: [0.1, 0.025, 0.0075]
+    diameter_m: 0.004
+    rate_hz: 50
   - name: floor_pressure            # the particles' pressure extrapolated to the floor
     kind: pressure
     point_m: [0.05, 0.025, 0.0]

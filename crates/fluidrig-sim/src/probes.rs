@@ -3,7 +3,8 @@
 use crate::bodies::wall_sheet_offset;
 use crate::coupling::{BodyState, Coupling};
 use crate::scene::{Primitive, Probe, ProbeKind, Scene};
-use fluidrig_sph::interpolation::FluidStats;
+use fluidrig_sph::boundary_akinci2012::STATIC;
+use fluidrig_sph::interpolation::{FluidStats, SensorDisc};
 use fluidrig_sph::{FluidWorld, Real, Vec3};
 use serde::Serialize;
 
@@ -69,7 +70,7 @@ impl ProbeSet {
             .iter()
             .map(|p| {
                 let (unit, value) = match p.kind {
-                    ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } => {
+                    ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } | ProbeKind::PressureSensor { .. } => {
                         ("Pa", ProbeValues::Scalar(Vec::new()))
                     }
                     ProbeKind::WaterHeight { .. } => ("m", ProbeValues::Scalar(Vec::new())),
@@ -89,7 +90,11 @@ impl ProbeSet {
             floor_z: scene.container.min[2] as Real,
             spacing: scene.solver.spacing() as Real,
             container: (scene.container.min, scene.container.max),
-            sheet_offset: if scene.probes.iter().any(|p| matches!(p.kind, ProbeKind::WallPressure { .. })) {
+            sheet_offset: if scene
+                .probes
+                .iter()
+                .any(|p| matches!(p.kind, ProbeKind::WallPressure { .. } | ProbeKind::PressureSensor { .. }))
+            {
                 wall_sheet_offset(scene) as Real
             } else {
                 0.0
@@ -117,6 +122,34 @@ impl ProbeSet {
                     n[*axis] = *sign as Real;
                     let c = Vec3::new(point[0] as Real, point[1] as Real, point[2] as Real);
                     v.push(world.wall_pressure(c, n, *radius as Real, offset, spacing))
+                }
+                (ProbeKind::PressureSensor { point, normal, radius, body }, ProbeValues::Scalar(v)) => {
+                    let (mut c, mut n) = (to_vec(point), to_vec(normal));
+                    let mut owner = STATIC;
+                    let mut within = Some((to_vec(&container.0), to_vec(&container.1)));
+                    if let Some(body) = body {
+                        within = None;
+                        // Validation checked the name; a scene always builds its bodies.
+                        let Some((cp, i)) = coupling.and_then(|c| c.index_of(body).map(|i| (c, i))) else {
+                            v.push(f64::NAN);
+                            continue;
+                        };
+                        let pose = isometry(&cp.state(i));
+                        c = pose * c;
+                        n = pose.rotation * n;
+                        owner = i as u32;
+                    }
+                    let band = 0.25 * spacing;
+                    let disc = SensorDisc {
+                        centre: c,
+                        normal: n,
+                        radius: *radius as Real,
+                        owner,
+                        depth: (offset - band, offset + band),
+                        spacing,
+                        within,
+                    };
+                    v.push(world.sensor_pressure(&disc))
                 }
                 (ProbeKind::WaterHeight { xy }, ProbeValues::Scalar(v)) => {
                     v.push(world.water_height_at(xy[0] as Real, xy[1] as Real, floor_z, spacing))
@@ -202,4 +235,15 @@ fn submerged_fraction(
         }
         _ => h / (z1 - z0),
     })
+}
+
+fn to_vec(p: &[f64; 3]) -> Vec3 {
+    Vec3::new(p[0] as Real, p[1] as Real, p[2] as Real)
+}
+
+/// A body's pose, in the fluid's precision.
+fn isometry(st: &BodyState) -> nalgebra::Isometry3<Real> {
+    let [x, y, z, w] = st.orientation_xyzw.map(|c| c as Real);
+    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+    nalgebra::Isometry3::from_parts(to_vec(&st.position_m).into(), rot)
 }

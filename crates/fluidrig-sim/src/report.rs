@@ -3,6 +3,7 @@
 
 use crate::probes::ProbeSeries;
 use crate::sim::{Phase, Simulation};
+use fluidrig_sph::wcsph::Density;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -68,6 +69,11 @@ pub struct SolveSummary {
 pub struct SolverSummary {
     /// `wcsph` or `dfsph`.
     pub(crate) method: &'static str,
+    /// WCSPH's densities: `summation` or `continuity`.
+    pub(crate) density: &'static str,
+    /// delta of the density diffusion, under continuity density.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) density_diffusion: Option<f64>,
     pub(crate) particle_radius_m: f64,
     pub(crate) support_radius_m: f64,
     pub(crate) particle_mass_kg: f64,
@@ -114,6 +120,14 @@ impl Report {
             },
             solver: SolverSummary {
                 method: sim.scene.solver.method.name(),
+                density: match w.params.density {
+                    Density::Summation => "summation",
+                    Density::Continuity { .. } => "continuity",
+                },
+                density_diffusion: match w.params.density {
+                    Density::Summation => None,
+                    Density::Continuity { delta } => Some(delta as f64),
+                },
                 particle_radius_m: sim.scene.solver.particle_radius,
                 support_radius_m: w.params.h as f64,
                 particle_mass_kg: w.params.mass as f64,

@@ -13,6 +13,7 @@ use fluidrig_sph::dfsph::Solve;
 use fluidrig_sph::kernel::CubicSpline;
 use fluidrig_sph::time::{DtLimit, Stepper};
 use fluidrig_sph::util::{Fnv1a, SplitMix64};
+use fluidrig_sph::wcsph::Density;
 use fluidrig_sph::{FluidWorld, Real, WcsphParams};
 use std::time::Instant;
 
@@ -231,6 +232,8 @@ impl Simulation {
             adhesion: s.boundary_adhesion as Real,
             tension: s.tension,
             gravity: to_vec3(scene.gravity),
+            // Switched on below, once the world is built (`enable_continuity`).
+            density: Density::Summation,
         };
 
         let mut rng = SplitMix64::new(scene.seed);
@@ -299,6 +302,9 @@ impl Simulation {
         }
         if let Method::Dfsph(p) = scene.solver.method {
             world.enable_dfsph(p);
+        }
+        if let Density::Continuity { delta } = scene.solver.density {
+            world.enable_continuity(delta);
         }
         if let Some(c) = &coupling {
             world.body_moves = c.bodies.iter().map(|b| b.dynamic).collect();

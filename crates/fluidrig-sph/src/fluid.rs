@@ -22,6 +22,9 @@ pub struct FluidParticles {
     /// DFSPH's divergence-free pressure of each particle from the last step (its warm
     /// start), m^2/s^2; empty under WCSPH.
     pub(crate) kappa_v: Vec<Real>,
+    /// drho/dt of the last force pass under continuity density (empty otherwise). It
+    /// is spent by the step's integration, before the sort, so it is not permuted.
+    pub(crate) drho: Vec<Real>,
     /// Stable identity of each particle across reorderings.
     pub id: Vec<u32>,
     /// Per-particle step state, under individual time steps only.

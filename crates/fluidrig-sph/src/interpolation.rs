@@ -6,6 +6,29 @@ use crate::world::{deterministic_sum, FluidWorld};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
+/// A pressure sensor's face on a boundary sheet (see [`FluidWorld::sensor_pressure`]).
+#[derive(Debug, Clone, Copy)]
+pub struct SensorDisc {
+    /// The face's centre, on the surface.
+    pub centre: Vec3,
+    /// The surface's unit normal into the fluid.
+    pub normal: Vec3,
+    /// The face's radius.
+    pub radius: Real,
+    /// Whose samples: [`STATIC`] for the tank's walls, else the body's index.
+    pub owner: u32,
+    /// The samples' depth behind the surface, lowest and highest, that belong to the
+    /// face's sheet (a wall's sheet lies at its offset; a body's on its surface).
+    pub depth: (Real, Real),
+    /// The fluid's lattice spacing.
+    pub spacing: Real,
+    /// The face's surface, where it is a box's side (a tank wall: the interior): samples
+    /// whose foot on the surface lies outside the box belong to the sheet beyond the
+    /// surface's edge (below the floor, for a sensor next to it), which carries no load
+    /// of the face.
+    pub within: Option<(Vec3, Vec3)>,
+}
+
 /// Global statistics of the fluid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
@@ -27,6 +50,16 @@ pub struct FluidStats {
     pub escaped: u64,
     /// Particles with a non-finite position, velocity or density.
     pub nan_count: u64,
+}
+
+/// The 2D cubic spline of support `support` at q = r / support, normalised over the
+/// plane (sigma = 40 / (7 pi support^2)); zero for q >= 1.
+fn disc_kernel(q: Real, support: Real) -> Real {
+    if q >= 1.0 {
+        return 0.0;
+    }
+    let sigma = 40.0 / (7.0 * std::f32::consts::PI * support * support);
+    sigma * if q <= 0.5 { 6.0 * q * q * (q - 1.0) + 1.0 } else { 2.0 * (1.0 - q).powi(3) }
 }
 
 impl FluidWorld {
@@ -74,19 +107,7 @@ impl FluidWorld {
     /// under DFSPH's unmirrored boundary reads high (README, "Solvers"): in equilibrium
     /// the wall carries the fluid's weight, whatever the boundary model.
     pub fn wall_pressure(&self, centre: Vec3, normal: Vec3, radius: Real, sheet_offset: Real, spacing: Real) -> f64 {
-        let (f, b, k) = (&self.fluid, &self.boundary, &self.kernel);
-        let prm = &self.params;
-        let h2 = prm.h * prm.h;
-        let sigma2 = 40.0 / (7.0 * std::f32::consts::PI * radius * radius);
-        let dfsph = self.dfsph.as_ref().map(|d| d.params.boundary_pressure);
-        let inv_rho0 = 1.0 / prm.rho0;
-        let multiple = |i: usize| -> Real {
-            let p = f.p_rho2[i];
-            match dfsph {
-                Some(bp) => bp * (p + f.kappa_v.get(i).copied().unwrap_or(0.0) * inv_rho0),
-                None => prm.boundary_kappa(p),
-            }
-        };
+        let b = &self.boundary;
         deterministic_sum(b.x.len(), |kk| {
             if b.body[kk] != STATIC {
                 return 0.0;
@@ -100,19 +121,100 @@ impl FluidWorld {
             if q >= 1.0 {
                 return 0.0;
             }
-            let w = sigma2 * if q <= 0.5 { 6.0 * q * q * (q - 1.0) + 1.0 } else { 2.0 * (1.0 - q).powi(3) };
-            let mut c = 0.0f64;
-            self.grid.for_each_range(&b.x[kk], |r| {
-                for i in r {
-                    let dd = f.x[i] - b.x[kk];
-                    let r2 = dd.norm_squared();
-                    if r2 < h2 {
-                        c += (multiple(i) * k.grad(dd, r2.sqrt()).dot(&-normal)) as f64;
-                    }
-                }
-            });
-            (w * prm.mass * b.psi[kk]) as f64 * c
+            disc_kernel(q, radius) as f64 * self.sample_load(kk, normal)
         })
+    }
+
+    /// The load the fluid puts on boundary sample `kk` along `-normal` (N): the
+    /// reaction of the solver's own pair forces (see [`Self::wall_pressure`]).
+    fn sample_load(&self, kk: usize, normal: Vec3) -> f64 {
+        let (f, b, k) = (&self.fluid, &self.boundary, &self.kernel);
+        let prm = &self.params;
+        let h2 = prm.h * prm.h;
+        let dfsph = self.dfsph.as_ref().map(|d| d.params.boundary_pressure);
+        let inv_rho0 = 1.0 / prm.rho0;
+        let mut c = 0.0f64;
+        self.grid.for_each_range(&b.x[kk], |r| {
+            for i in r {
+                let dd = f.x[i] - b.x[kk];
+                let r2 = dd.norm_squared();
+                if r2 < h2 {
+                    let p = f.p_rho2[i];
+                    let m = match dfsph {
+                        Some(bp) => bp * (p + f.kappa_v.get(i).copied().unwrap_or(0.0) * inv_rho0),
+                        None => prm.boundary_kappa(p),
+                    };
+                    c += (m * k.grad(dd, r2.sqrt()).dot(&-normal)) as f64;
+                }
+            }
+        });
+        (prm.mass * b.psi[kk]) as f64 * c
+    }
+
+    /// What a pressure transducer reads: the mean pressure over its face, a disc: the
+    /// normal loads of the boundary samples under the face ([`Self::sample_load`])
+    /// over their areas, both weighted with a 2D cubic spline of support `window` =
+    /// max(face radius, the fluid spacing) about the face's centre, p = sum_k w_k L_k /
+    /// sum_k w_k A_k. A face narrower than the spacing holds too few samples for a
+    /// smooth load: the window is then the resolution's own limit.
+    ///
+    /// - A sample's area is A_k = 1 / sum_l W2(x_k - x_l) over the face's sheet within
+    ///   two spacings (the 2D analogue of Akinci's volume), right for uneven sheets (a
+    ///   body's Poisson-disk samples) and at a surface's edges.
+    /// - Samples whose foot lies beyond the face's surface (`within`: below the floor,
+    ///   for a sensor next to it) are left out, and the sum of weights is the window's
+    ///   part on the surface (Shepard), so a face at an edge reads the mean of its own
+    ///   samples, not a fraction of it.
+    /// - Limit: next to a concave edge the boundary's samples carry less than their
+    ///   share of the load (Akinci's volumes are smaller there, and the fluid in the
+    ///   corner leans on both surfaces). A still tank's side wall read 42 % low 0.3
+    ///   spacings above the floor, 30 % low at 0.8 and within 2 % from 1.5 spacings up;
+    ///   the fluid's own pressure ([`Self::pressure_at`]) is right there under WCSPH.
+    pub fn sensor_pressure(&self, s: &SensorDisc) -> f64 {
+        let b = &self.boundary;
+        let n = s.normal;
+        let spacing = s.spacing;
+        let window = s.radius.max(spacing);
+        let area_reach = 2.0 * spacing;
+        // (sample, its foot's offset from the centre on the face's plane, distance)
+        // for the face's sheet near the window.
+        let foot = |kk: usize| -> Option<(usize, Vec3, Real)> {
+            if b.body[kk] != s.owner {
+                return None;
+            }
+            let d = b.x[kk] - s.centre;
+            let depth = -d.dot(&n);
+            if depth < s.depth.0 || depth > s.depth.1 {
+                return None;
+            }
+            let t = d + n * depth;
+            if let Some((lo, hi)) = s.within {
+                let at = s.centre + t;
+                let tol = 0.01 * spacing;
+                if (0..3).any(|a| at[a] < lo[a] - tol || at[a] > hi[a] + tol) {
+                    return None;
+                }
+            }
+            let r = t.norm();
+            (r < window + area_reach).then_some((kk, t, r))
+        };
+        let near: Vec<(usize, Vec3, Real)> = (0..b.x.len()).into_par_iter().filter_map(foot).collect();
+        let (mut load, mut area) = (0.0f64, 0.0f64);
+        for &(kk, t, r) in &near {
+            let w = disc_kernel(r / window, window) as f64;
+            if w == 0.0 {
+                continue;
+            }
+            let density: Real =
+                near.iter().map(|&(_, u, _)| disc_kernel((u - t).norm() / area_reach, area_reach)).sum();
+            load += w * self.sample_load(kk, n);
+            area += w / density as f64;
+        }
+        if area > 0.0 {
+            load / area
+        } else {
+            0.0
+        }
     }
 
     /// Free-surface height above `floor_z` at horizontal position (x, y): the top of the

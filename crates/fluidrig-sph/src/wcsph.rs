@@ -11,6 +11,16 @@
 //!   grad W_ik, kappa = 2 for p_i >= 0 and the scene's adhesion for p_i < 0
 //! - boundary friction (Akinci eq. 11): Pi_ik with nu = sigma h c_s / (2 rho_i)
 //!
+//! - or, with [`Density::Continuity`], density from the continuity equation with
+//!   delta-SPH density diffusion (Molteni & Colagrossi 2009, Antuono et al. 2010) and
+//!   Fourtakas et al. 2019's hydrostatic correction (METHOD.md section 9):
+//!   drho_i/dt = sum_j m (v_i - v_j) . grad W_ij + sum_k Psi_k (v_i - v_k) . grad W_ik
+//!   + delta h c_s sum_j (m / rho_j) psi_ij . grad W_ij,
+//!   psi_ij = 2 (rho_j - rho_i - rho^H_ji) (x_j - x_i) / (|x_ij|^2 + 0.01 h^2), where
+//!   rho^H_ji = rho0 g . (x_j - x_i) / c_s^2 is the hydrostatic density difference (the
+//!   Tait law linearised: over a kernel radius rho0 g h / B is about 1e-3, so the
+//!   linearisation's error is a millionth of the difference)
+//!
 //! h is the kernel's support radius throughout, so alpha and sigma are relative to it.
 
 use crate::boundary_akinci2012::{sum_body_forces, BoundaryParticles, STATIC};
@@ -43,6 +53,22 @@ pub struct WcsphParams {
     pub tension: bool,
     /// Gravity.
     pub gravity: Vec3,
+    /// How densities are found: summed each step, or integrated.
+    pub density: Density,
+}
+
+/// delta-SPH's usual delta (Molteni & Colagrossi 2009; DualSPHysics' default).
+pub const DEFAULT_DENSITY_DIFFUSION: f64 = 0.1;
+
+/// How WCSPH finds its densities.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Density {
+    /// Summed over the neighbours every step (Becker & Teschner 2007).
+    #[default]
+    Summation,
+    /// Integrated from the continuity equation, with delta-SPH diffusion of
+    /// coefficient `delta` (0: none), hydrostatically corrected (see the module's doc).
+    Continuity { delta: f32 },
 }
 
 impl WcsphParams {
@@ -124,6 +150,14 @@ pub struct ForceInputs<'a> {
 pub fn compute_accelerations(f: &mut FluidParticles, w: ForceInputs) -> Vec<[V64; 2]> {
     let k = w.kernel;
     let prm = w.params;
+    // Density rates where individual steps or the continuity equation need them.
+    let continuity = match prm.density {
+        Density::Continuity { delta } => Some(delta),
+        Density::Summation => None,
+    };
+    if continuity.is_some() {
+        f.drho.resize(f.x.len(), 0.0);
+    }
     let m = prm.mass;
     let h = prm.h;
     let eps = 0.01 * h * h;
@@ -141,12 +175,16 @@ pub fn compute_accelerations(f: &mut FluidParticles, w: ForceInputs) -> Vec<[V64
     };
     let (x, v, rho) = (&f.x, &f.v, &f.rho);
     let (bx, bv, psi, bbody) = (&w.boundary.x, &w.boundary.v, &w.boundary.psi, &w.boundary.body);
-    // Density rates only where individual steps need them.
-    let (active, drho) = match f.steps.as_mut() {
-        Some(st) => (Some(&st.active[..]), Some(&mut st.drho[..])),
-        None => (None, None),
+    let (active, drho) = match (f.steps.as_mut(), continuity) {
+        (Some(st), _) => (Some(&st.active[..]), Some(&mut st.drho[..])),
+        (None, Some(_)) => (None, Some(&mut f.drho[..])),
+        (None, None) => (None, None),
     };
-    let ff = FluidPairs { x, v, rho, p_rho2, kernel: k, prm, visc_c, eps, div: drho.is_some() };
+    // delta h c_s 2 m of the diffusion term, and rho0 g / c_s^2 of its correction.
+    let diffusion = continuity
+        .filter(|&d| d > 0.0)
+        .map(|delta| Diffusion { coef: 2.0 * delta * h * c * m, rho_h: prm.gravity * (prm.rho0 / (c * c)) });
+    let ff = FluidPairs { x, v, rho, p_rho2, kernel: k, prm, visc_c, eps, div: drho.is_some(), diffusion };
     let wide = w.lists.path.wide();
     let drho_chunks = block_chunks(drho, f.a.len());
     let per_block: Vec<Vec<[V64; 2]>> =
@@ -220,11 +258,23 @@ struct FluidPairs<'a> {
     eps: f32,
     /// Whether the density rate is wanted.
     div: bool,
+    /// The density diffusion's constants, when the density rate includes it.
+    diffusion: Option<Diffusion>,
+}
+
+/// Constants of the delta-SPH density diffusion.
+#[derive(Clone, Copy)]
+struct Diffusion {
+    /// 2 delta h c_s m.
+    coef: f32,
+    /// rho0 g / c_s^2: rho^H_ji = -rho_h . (x_i - x_j).
+    rho_h: Vec3,
 }
 
 impl FluidPairs<'_> {
     /// Particle i's pressure and viscosity acceleration from its fluid neighbours
-    /// `list`, and (when wanted) sum_j m (v_i - v_j) . grad W_ij; `pi` is its
+    /// `list`, and (when wanted) sum_j m (v_i - v_j) . grad W_ij plus the density
+    /// diffusion (when on); `pi` is its
     /// p_i / rho_i^2 as the pressure term uses it. With `wide`, 8 neighbours at a time.
     #[inline(always)]
     fn terms(&self, list: &[u32], i: usize, pi: f32, wide: bool) -> (Vec3, f32) {
@@ -241,7 +291,8 @@ impl FluidPairs<'_> {
     fn terms_scalar(&self, list: &[u32], i: usize, pi: f32) -> (Vec3, f32) {
         let (x, v, rho) = (self.x, self.v, self.rho);
         let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-        let (mut a, mut div) = (Vec3::zeros(), 0.0f32);
+        let (mut a, mut div, mut dif) = (Vec3::zeros(), 0.0f32, 0.0f32);
+        let rho_h = self.diffusion.map_or(Vec3::zeros(), |d| d.rho_h);
         for &j in list {
             let j = j as usize;
             let d = xi - x[j];
@@ -257,9 +308,13 @@ impl FluidPairs<'_> {
             if self.div {
                 div += (vi - v[j]).dot(&g);
             }
+            if self.diffusion.is_some() {
+                // (rho_j - rho_i - rho^H_ji) (x_j - x_i) . grad W_ij / ((r^2 + eps) rho_j)
+                dif += (rho[j] - rhoi + rho_h.dot(&d)) * -d.dot(&g) / ((r2 + self.eps) * rho[j]);
+            }
             a -= g * (self.prm.mass * s);
         }
-        (a, div * self.prm.mass)
+        (a, div * self.prm.mass + self.diffusion.map_or(0.0, |d| d.coef * dif))
     }
 }
 
@@ -288,7 +343,9 @@ mod avx2 {
         let kernel = KernelLanes::new(&p.kernel);
         let minus_m = set(-p.prm.mass);
         let zero = _mm256_setzero_ps();
-        let (mut ax, mut ay, mut az, mut div) = (zero, zero, zero, zero);
+        let (mut ax, mut ay, mut az, mut div, mut dif) = (zero, zero, zero, zero, zero);
+        let rho_h = p.diffusion.map_or(Vec3::zeros(), |d| d.rho_h);
+        let (rhx, rhy, rhz) = (set(rho_h.x), set(rho_h.y), set(rho_h.z));
         let mut tail = [i as u32; 8];
         let mut at = 0;
         while at < list.len() {
@@ -325,11 +382,23 @@ mod avx2 {
             if p.div {
                 div = _mm256_add_ps(div, _mm256_mul_ps(vd, f));
             }
+            if p.diffusion.is_some() {
+                // (rho_j - rho_i + rho_h . d) (-r^2 f) / ((r^2 + eps) rho_j): d . grad W = r^2 f.
+                let hyd = _mm256_add_ps(
+                    _mm256_add_ps(_mm256_mul_ps(rhx, dx), _mm256_mul_ps(rhy, dy)),
+                    _mm256_mul_ps(rhz, dz),
+                );
+                let drho = _mm256_add_ps(_mm256_sub_ps(rhoj, rhoi_v), hyd);
+                let num = _mm256_mul_ps(drho, _mm256_mul_ps(r2, f));
+                let den = _mm256_mul_ps(_mm256_add_ps(r2, eps), rhoj);
+                dif = _mm256_sub_ps(dif, _mm256_div_ps(num, den));
+            }
             let c = _mm256_mul_ps(f, _mm256_mul_ps(minus_m, s));
             ax = _mm256_add_ps(ax, _mm256_mul_ps(dx, c));
             ay = _mm256_add_ps(ay, _mm256_mul_ps(dy, c));
             az = _mm256_add_ps(az, _mm256_mul_ps(dz, c));
         }
-        (Vec3::new(hsum(ax), hsum(ay), hsum(az)), hsum(div) * p.prm.mass)
+        let dif = p.diffusion.map_or(0.0, |d| d.coef * hsum(dif));
+        (Vec3::new(hsum(ax), hsum(ay), hsum(az)), hsum(div) * p.prm.mass + dif)
     }
 }

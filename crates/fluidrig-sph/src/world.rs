@@ -9,7 +9,7 @@ use crate::kernel::CubicSpline;
 use crate::neighbours::{self, NeighbourLists};
 use crate::time::individual_steps::ParticleSteps;
 pub use crate::util::deterministic_sum;
-use crate::wcsph::{self, WcsphParams};
+use crate::wcsph::{self, Density, WcsphParams};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
@@ -57,7 +57,14 @@ pub struct FluidWorld {
     /// The buffer through which [`FluidParticles::permute`] moves the 3-vectors under
     /// individual steps (empty under global steps).
     vecs: Vec<Vec3>,
+    /// Under continuity density: the summed density of each particle from the last
+    /// list build, the cap of its integrated one (see [`Self::compute_densities`]).
+    rho_sum: Vec<Real>,
 }
+
+/// Under continuity density, a particle's density is at most this multiple of its
+/// summed one: see [`FluidWorld::compute_densities`].
+pub const CONTINUITY_CAP: Real = 1.02;
 
 impl FluidWorld {
     /// Builds the world, sorts the particles and computes the first densities.
@@ -90,6 +97,7 @@ impl FluidWorld {
             rho: vec![params.rho0; n],
             p_rho2: vec![0.0; n],
             kappa_v: Vec::new(),
+            drho: Vec::new(),
             id: (0..n as u32).collect(),
             steps: None,
         };
@@ -112,6 +120,7 @@ impl FluidWorld {
             keys: Vec::new(),
             order: Vec::new(),
             vecs: Vec::new(),
+            rho_sum: Vec::new(),
         };
         w.update_neighbours();
         w.compute_densities();
@@ -127,18 +136,38 @@ impl FluidWorld {
 
     /// Neighbour lists of the active particles (all without individual steps), and
     /// their summed densities; inactive ones get empty lists and keep their density
-    /// (see [`Self::compute_densities`]).
+    /// (see [`Self::compute_densities`]). Under continuity density the sums go aside,
+    /// as the cap of the integrated densities ([`Self::integrate`]).
     pub fn build_lists(&mut self) {
         let h = self.params.h;
         let f = &mut self.fluid;
         let active = f.steps.as_ref().map(|s| &s.active[..]);
-        let density = neighbours::DensitySum {
-            kernel: self.kernel,
-            mass: self.params.mass,
-            psi: &self.boundary.psi,
-            rho: &mut f.rho,
+        let rho = match self.params.density {
+            Density::Summation => &mut f.rho,
+            Density::Continuity { .. } => {
+                self.rho_sum.resize(f.x.len(), 0.0);
+                &mut self.rho_sum
+            }
         };
+        let density =
+            neighbours::DensitySum { kernel: self.kernel, mass: self.params.mass, psi: &self.boundary.psi, rho };
         self.lists.build(&f.x, &self.grid, &self.boundary.x, &self.boundary.grid, h, active, Some(density));
+    }
+
+    /// Switches to densities from the continuity equation with density diffusion
+    /// `delta` ([`Density::Continuity`]; global steps only): every particle starts at
+    /// the rest density, as a column released from rest is (the summed start would
+    /// keep the free surface's kernel deficit for good, since the continuity equation
+    /// only carries densities along).
+    pub fn enable_continuity(&mut self, delta: Real) {
+        assert!(
+            self.fluid.steps.is_none() && self.dfsph.is_none(),
+            "continuity density is WCSPH's, under global steps"
+        );
+        self.params.density = Density::Continuity { delta };
+        self.fluid.rho.iter_mut().for_each(|r| *r = self.params.rho0);
+        self.build_lists();
+        self.compute_densities();
     }
 
     /// Switches individual time steps on: every particle active and unaged.
@@ -235,7 +264,25 @@ impl FluidWorld {
     /// Under WCSPH, pressures, and the densities of inactive particles (see
     /// [`wcsph::compute_densities`]); the active ones were summed by [`Self::build_lists`].
     /// Under DFSPH, what the solves need of the new lists ([`Dfsph::prepare`]).
+    ///
+    /// Under continuity density each particle's integrated density is first capped at
+    /// [`CONTINUITY_CAP`] times its summed one, or at rest density where that is less
+    /// (a cap below rest would stay with the particle as a deficit when it rejoins the
+    /// bulk: measured, the Lobovsky front then lagged 20 %). Where the kernel is full the two agree
+    /// to the summation's noise (0.1-0.5 %), so the cap does not bite; where it is not
+    /// (the free surface, a splash) the integrated density means nothing, and uncapped
+    /// it ran away: a lone particle sliding into a wall kept adding its approach to
+    /// its density (1208 kg/m^3, 230 kPa, in the Lobovsky dam break) until its
+    /// repulsion passed the speed of sound within a step.
     pub fn compute_densities(&mut self) {
+        if let Density::Continuity { .. } = self.params.density {
+            let (sum, rho0) = (&self.rho_sum, self.params.rho0);
+            self.fluid
+                .rho
+                .par_iter_mut()
+                .zip(sum.par_iter())
+                .for_each(|(r, s)| *r = r.min((CONTINUITY_CAP * s).max(rho0)));
+        }
         let inputs = solve_inputs(&self.lists, &self.boundary, &self.params);
         match self.dfsph.as_mut() {
             Some(d) => d.prepare(&self.fluid, &self.kernel, inputs),
@@ -310,7 +357,8 @@ impl FluidWorld {
         self.body_forces = wcsph::compute_accelerations(&mut self.fluid, inputs);
     }
 
-    /// Semi-implicit Euler: v += dt a, then x += dt v.
+    /// Semi-implicit Euler: v += dt a, then x += dt v (and rho += dt drho/dt under
+    /// continuity density, with the rate of the same force pass).
     ///
     /// Under individual steps every particle moves as if it took one step of
     /// dt' = age + dt from its last force pass with its last acceleration (the paper's
@@ -324,6 +372,15 @@ impl FluidWorld {
                 *v += a * dt;
                 *x += *v * dt;
             });
+            if let Density::Continuity { .. } = self.params.density {
+                // No lower than a lone particle's summed density, m W(0): a particle
+                // flying apart from its neighbours would otherwise thin towards zero,
+                // where the viscosity's 1 / (rho_i + rho_j) and the boundary friction's
+                // 1 / rho_i grow without bound (measured: a splash in the Lobovsky dam
+                // break reached the speed of sound within a step).
+                let floor = self.params.mass * self.kernel.w(0.0);
+                f.rho.par_iter_mut().zip(f.drho.par_iter()).for_each(|(r, d)| *r = (*r + d * dt).max(floor));
+            }
             return;
         };
         st.integrate(&mut f.x, &mut f.v, &f.a, dt);

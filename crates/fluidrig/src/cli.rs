@@ -281,6 +281,24 @@ enum BenchCommand {
         #[arg(long, default_value = "bench_out")]
         out: PathBuf,
     },
+    /// Lobovsky et al. 2014's dam break against the experiment's pressure bands at S1
+    /// and S3 and its surge front, under summation and continuity density (WCSPH) and
+    /// DFSPH, at each particle radius (table and JSON).
+    Loads {
+        /// Folder for loads.md and loads.json.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// Particle radii in m, comma-separated (default: the scene's, 5 mm); for the
+        /// convergence table 0.0075,0.005,0.00333.
+        #[arg(long, value_delimiter = ',')]
+        radii: Vec<f64>,
+        /// Fraction of the scene's duration to run (T = 7 at 1).
+        #[arg(long, default_value_t = 1.0)]
+        duration_factor: f64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// The paper's 2D sampling experiment (table and SVG plot) and the sphere timing.
     Sampling2d {
         /// Folder for sampling2d.svg and sampling2d.json.
@@ -480,6 +498,16 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 return Err(input_error("--particles, --steps, --turns and --threads must be at least 1"));
             }
             bench::record::record(particles, steps, turns, threads, &out).map(|_| ())
+        }
+        Command::Bench { which: BenchCommand::Loads { out, radii, duration_factor, threads } } => {
+            if !(duration_factor > 0.0 && duration_factor <= 1.0) {
+                return Err(input_error(format!("--duration-factor must lie in (0, 1], got {duration_factor}")));
+            }
+            if let Some(r) = radii.iter().find(|r| !(r.is_finite() && **r >= 0.001 && **r <= 0.05)) {
+                return Err(input_error(format!("--radii: {r} m is outside [0.001, 0.05] m")));
+            }
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::loads::loads(&out, &radii, duration_factor))
         }
         Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
             let pool = thread_pool(threads)?;

@@ -36,6 +36,7 @@ pub mod limits {
 pub use fluidrig_sph::sampling::level_set::Primitive;
 pub use fluidrig_sph::sampling::Relaxation;
 use fluidrig_sph::time::{Cfl, Stepper};
+use fluidrig_sph::wcsph::Density;
 use fluidrig_sph::DfsphParams;
 pub use raw::Axis;
 use raw::RawScene;
@@ -107,6 +108,8 @@ impl Method {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solver {
     pub method: Method,
+    /// WCSPH's densities: summed (the default) or integrated with density diffusion.
+    pub density: Density,
     pub particle_radius: f64,
     pub(crate) support_radius_factor: f64,
     pub rest_density: f64,
@@ -143,6 +146,14 @@ pub enum ProbeKind {
         sign: f64,
         radius: f64,
     },
+    /// A transducer's face: its centre and unit normal into the fluid (in the body's
+    /// frame when on a body), its radius, and the body it sits on (`None`: a wall).
+    PressureSensor {
+        point: [f64; 3],
+        normal: [f64; 3],
+        radius: f64,
+        body: Option<String>,
+    },
     WaterHeight {
         xy: [f64; 2],
     },
@@ -162,6 +173,7 @@ impl ProbeKind {
         match self {
             ProbeKind::Pressure { .. } => "pressure",
             ProbeKind::WallPressure { .. } => "wall_pressure",
+            ProbeKind::PressureSensor { .. } => "pressure_sensor",
             ProbeKind::WaterHeight { .. } => "water_height",
             ProbeKind::SurgeFront { .. } => "surge_front",
             ProbeKind::FluidStats => "fluid_stats",
@@ -319,6 +331,21 @@ impl Scene {
             }
         };
         s.solver.method = method;
+        if let Method::Dfsph(_) = method {
+            // DFSPH sums its densities.
+            s.solver.density = Density::Summation;
+        }
+        s
+    }
+
+    /// The same WCSPH scene with its densities found by `density` (continuity density
+    /// takes global steps: individual ones become global ones with the same CFL numbers).
+    pub fn with_density(&self, density: Density) -> Scene {
+        let mut s = self.clone();
+        s.solver.density = density;
+        if let (Density::Continuity { .. }, Stepper::Individual(c)) = (density, self.time_stepping) {
+            s.time_stepping = Stepper::GlobalCfl(c);
+        }
         s
     }
 

@@ -175,6 +175,11 @@ pub struct RawSolver {
     pub(crate) method: RawMethod,
     /// DFSPH's tolerances; absent ones take their defaults. Only with `method: dfsph`.
     pub(crate) dfsph: Option<RawDfsph>,
+    /// WCSPH's densities: `summation` (the default) or `continuity`.
+    #[serde(default)]
+    pub(crate) density: RawDensity,
+    /// The delta of delta-SPH's density diffusion, with `density: continuity`.
+    pub(crate) density_diffusion: Option<f64>,
     pub(crate) particle_radius_m: f64,
     #[serde(default = "default_support")]
     pub(crate) support_radius_factor: f64,
@@ -203,6 +208,15 @@ pub enum RawMethod {
     #[default]
     Wcsph,
     Dfsph,
+}
+
+/// How WCSPH finds its densities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawDensity {
+    #[default]
+    Summation,
+    Continuity,
 }
 
 /// DFSPH's settings (see `fluidrig_sph::dfsph::DfsphParams`); errors are fractions of
@@ -315,6 +329,23 @@ pub enum RawProbe {
         /// The disc's diameter (default: twice the support radius).
         diameter_m: Option<f64>,
     },
+    /// A pressure transducer: the mean pressure over its face, a disc on a tank wall
+    /// or on a body's surface (then in the body's frame, moving with it).
+    PressureSensor {
+        name: Option<String>,
+        #[serde(default = "default_rate")]
+        rate_hz: f64,
+        /// The face's centre, on a wall's inner surface or (with `body`) on the body's
+        /// surface in its frame.
+        point_m: [f64; 3],
+        /// The face's diameter.
+        diameter_m: f64,
+        /// The surface's normal into the fluid: a wall's is known; a body's must be given
+        /// (in its frame).
+        normal: Option<[f64; 3]>,
+        /// The body the sensor sits on (default: a tank wall).
+        body: Option<String>,
+    },
     /// Free-surface height above the floor at a horizontal position.
     WaterHeight {
         name: Option<String>,
@@ -353,6 +384,7 @@ impl RawProbe {
         match self {
             RawProbe::Pressure { name, rate_hz, .. }
             | RawProbe::WallPressure { name, rate_hz, .. }
+            | RawProbe::PressureSensor { name, rate_hz, .. }
             | RawProbe::WaterHeight { name, rate_hz, .. }
             | RawProbe::SurgeFront { name, rate_hz, .. }
             | RawProbe::FluidStats { name, rate_hz }

@@ -3,14 +3,15 @@
 //! particle size). Every error names the file, the field's dotted path and the reason.
 
 use super::raw::{
-    self, RawBody, RawBoundarySampling, RawCfl, RawContainer, RawFluidBlock, RawMethod, RawProbe, RawScene, RawSettle,
-    RawSolver, RawTimeStepping, SoundSpeed,
+    self, RawBody, RawBoundarySampling, RawCfl, RawContainer, RawDensity, RawFluidBlock, RawMethod, RawProbe, RawScene,
+    RawSettle, RawSolver, RawTimeStepping, SoundSpeed,
 };
 use super::{
     check_entity_name, limits, Body, BodySource, BoundarySampling, Container, FluidBlock, Method, Primitive, Probe,
     ProbeKind, Relaxation, Scene, SceneError, Settle, Solver,
 };
 use fluidrig_sph::time::{Cfl, Stepper};
+use fluidrig_sph::wcsph::{Density, DEFAULT_DENSITY_DIFFUSION};
 use fluidrig_sph::DfsphParams;
 use std::path::Path;
 
@@ -118,6 +119,13 @@ pub(super) fn validate(raw: RawScene, file: &str, default_name: &str) -> Result<
     solver.speed_of_sound =
         c.speed_of_sound(raw.solver.speed_of_sound_m_s, sound_factor, gravity, &container, &fluid_blocks)?;
     let time_stepping = c.time_stepping(&raw.time_stepping, &solver.method)?;
+    if matches!((solver.density, time_stepping), (Density::Continuity { .. }, Stepper::Individual(_))) {
+        return Err(c.err(
+            "solver.density",
+            "continuity density takes global steps: under individual steps an inactive particle's density \
+             is already extrapolated from the continuity equation, and its diffusion would need its neighbours",
+        ));
+    }
     let duration = c.positive_at_most("duration_s", raw.duration_s, limits::DURATION, "s of simulated time")?;
     let probes = c.probes(&raw.probes, &raw.bodies, &container, tol, solver.support_radius())?;
     let settle = raw.settle.as_ref().map(|st| c.settle(st)).transpose()?;
@@ -227,6 +235,27 @@ impl Checker<'_> {
         }))
     }
 
+    /// `solver.density` with `solver.density_diffusion`, for the solver's `method`.
+    fn density(&self, s: &RawSolver, method: &Method) -> Result<Density, SceneError> {
+        if s.density == RawDensity::Summation {
+            if s.density_diffusion.is_some() {
+                return Err(self.err("solver.density_diffusion", "is read only with `density: continuity`"));
+            }
+            return Ok(Density::Summation);
+        }
+        if matches!(method, Method::Dfsph(_)) {
+            return Err(self.err(
+                "solver.density",
+                "continuity density is WCSPH's: DFSPH's solves keep the summed density at rest",
+            ));
+        }
+        let delta = match s.density_diffusion {
+            None => DEFAULT_DENSITY_DIFFUSION,
+            Some(x) => self.in_range("solver.density_diffusion", x, 0.0, 1.0, "delta-SPH's delta (0.1 is usual)")?,
+        };
+        Ok(Density::Continuity { delta: delta as f32 })
+    }
+
     /// The solver section, but for the speed of sound (which needs the fluid blocks):
     /// it is returned 0, with the factor of `auto`.
     fn solver(&self, s: &RawSolver) -> Result<(Solver, f64), SceneError> {
@@ -251,8 +280,10 @@ impl Checker<'_> {
         let jitter =
             self.in_range("solver.initial_jitter", s.initial_jitter, 0.0, 0.5, "a fraction of the particle radius")?;
         let sound_factor = self.positive("solver.speed_of_sound_factor", s.speed_of_sound_factor)?;
+        let method = self.method(s)?;
         let solver = Solver {
-            method: self.method(s)?,
+            density: self.density(s, &method)?,
+            method,
             particle_radius: r,
             support_radius_factor: support,
             rest_density: rho0,
@@ -416,6 +447,57 @@ impl Checker<'_> {
                 RawProbe::WallPressure { point_m, diameter_m, .. } => {
                     inside("point_m", point_m, &[0, 1, 2])?;
                     self.wall_disc(&f, point_m, *diameter_m, container, tol, h)?
+                }
+                RawProbe::PressureSensor { point_m, diameter_m, normal, body, .. } => {
+                    let d = self.positive(&format!("{f}.diameter_m"), *diameter_m)?;
+                    match body {
+                        None => {
+                            inside("point_m", point_m, &[0, 1, 2])?;
+                            let ProbeKind::WallPressure { axis, sign, .. } =
+                                self.wall_disc(&f, point_m, Some(d), container, tol, h)?
+                            else {
+                                unreachable!("wall_disc makes wall discs")
+                            };
+                            let mut n = [0.0; 3];
+                            n[axis] = sign;
+                            if let Some(g) = normal {
+                                let g = self.finite3(&format!("{f}.normal"), *g)?;
+                                let len = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+                                if !(len > 0.0 && (0..3).all(|a| (g[a] / len - n[a]).abs() < 1e-6)) {
+                                    return Err(self.err(
+                                        format!("{f}.normal"),
+                                        format!("{g:?} is not the wall's normal into the fluid {n:?}: leave it out"),
+                                    ));
+                                }
+                            }
+                            ProbeKind::PressureSensor { point: *point_m, normal: n, radius: 0.5 * d, body: None }
+                        }
+                        Some(body) => {
+                            if !bodies.iter().any(|b| &b.name == body) {
+                                return Err(
+                                    self.err(format!("{f}.body"), format!("no body named `{body}` in `bodies`"))
+                                );
+                            }
+                            let point = self.finite3(&format!("{f}.point_m"), *point_m)?;
+                            let Some(g) = normal else {
+                                return Err(self.err(
+                                    format!("{f}.normal"),
+                                    "a sensor on a body needs its face's normal (in the body's frame)",
+                                ));
+                            };
+                            let g = self.finite3(&format!("{f}.normal"), *g)?;
+                            let len = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+                            if !(len > 1e-9) {
+                                return Err(self.err(format!("{f}.normal"), "must not be zero"));
+                            }
+                            ProbeKind::PressureSensor {
+                                point,
+                                normal: g.map(|x| x / len),
+                                radius: 0.5 * d,
+                                body: Some(body.clone()),
+                            }
+                        }
+                    }
                 }
                 RawProbe::WaterHeight { xy_m, .. } => {
                     inside("xy_m", xy_m, &[0, 1])?;

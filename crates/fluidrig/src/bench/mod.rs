@@ -2,6 +2,7 @@
 //! Nothing here is asserted; tests check physics, benchmarks report cost.
 
 pub mod fuzz;
+pub mod loads;
 pub mod record;
 pub mod stability;
 pub mod stepping;

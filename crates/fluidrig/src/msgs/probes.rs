@@ -4,7 +4,7 @@
 //!
 //! | probe kind | message |
 //! |---|---|
-//! | `pressure`, `wall_pressure` | `sensor_msgs/FluidPressure` (Pa) |
+//! | `pressure`, `wall_pressure`, `pressure_sensor` | `sensor_msgs/FluidPressure` (Pa) |
 //! | `water_height`, `surge_front` | `std_msgs/Float64` (m) |
 //! | `body_state` | `nav_msgs/Odometry` (pose in the world frame, twist in the body's) |
 //! | `fluid_stats` | `diagnostic_msgs/DiagnosticArray` (one status, a key per field) |
@@ -31,7 +31,9 @@ pub enum ProbeMessage {
 /// The message type of `probe`'s topic.
 pub fn probe_type(probe: &Probe) -> (&'static str, &'static str) {
     match probe.kind {
-        ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } => ("sensor_msgs", "FluidPressure"),
+        ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } | ProbeKind::PressureSensor { .. } => {
+            ("sensor_msgs", "FluidPressure")
+        }
         ProbeKind::WaterHeight { .. } | ProbeKind::SurgeFront { .. } => ("std_msgs", "Float64"),
         ProbeKind::BodyState { .. } => ("nav_msgs", "Odometry"),
         ProbeKind::FluidStats => ("diagnostic_msgs", "DiagnosticArray"),
@@ -47,7 +49,7 @@ pub fn probe_message(probe: &Probe, t: f64, value: &SampleValue, world_frame: &s
     let header = Header { stamp: Time::from_secs(t), frame_id: world_frame.to_string() };
     match value {
         SampleValue::Scalar(x) => match probe.kind {
-            ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } => {
+            ProbeKind::Pressure { .. } | ProbeKind::WallPressure { .. } | ProbeKind::PressureSensor { .. } => {
                 ProbeMessage::Pressure(FluidPressure { header, fluid_pressure: *x, variance: 0.0 })
             }
             _ => ProbeMessage::Length(Float64 { data: *x }),
