@@ -135,7 +135,7 @@ impl ProbeSet {
                             continue;
                         };
                         let pose = isometry(&cp.state(i));
-                        c = pose * c;
+                        c = pose.transform_point(&c.into()).coords;
                         n = pose.rotation * n;
                         owner = i as u32;
                     }
@@ -201,8 +201,8 @@ impl ProbeSet {
 
 /// Fraction of body `i`'s volume below the free surface around it: the water height
 /// averaged at four points three spacings beyond the body's horizontal reach (inside
-/// the tank), against the body's vertical extent. Boxes (any orientation, by the
-/// height of the level between their lowest and highest corner) and spheres (cap volume).
+/// the tank), against the body: a sphere's cap volume; a box's volume below the level
+/// at any orientation (a cube of half the water's density floats tilted).
 fn submerged_fraction(
     c: &Coupling,
     i: usize,
@@ -226,16 +226,50 @@ fn submerged_fraction(
         .map(|(px, py)| floor_z as f64 + world.water_height_at(px as Real, py as Real, floor_z, spacing))
         .collect();
     let level = levels.iter().sum::<f64>() / levels.len() as f64;
-    let h = (level - z0).clamp(0.0, z1 - z0);
     Some(match c.bodies[i].primitive? {
         Primitive::Sphere { radius } => {
+            let h = (level - z0).clamp(0.0, z1 - z0);
             std::f64::consts::PI * h * h * (3.0 * radius - h)
                 / 3.0
                 / (4.0 / 3.0 * std::f64::consts::PI * radius.powi(3))
         }
-        _ => h / (z1 - z0),
+        Primitive::Box { size } => {
+            // Columns along the box's axis nearest the vertical, each cut exactly by the
+            // level (its height is linear along it); the midpoint rule across them.
+            let pose = isometry(st);
+            let axes = pose.rotation.to_rotation_matrix();
+            let up = (0..3).max_by(|&a, &b| axes[(2, a)].abs().total_cmp(&axes[(2, b)].abs())).unwrap_or(2);
+            let (u, v) = ((up + 1) % 3, (up + 2) % 3);
+            let n = BOX_CELLS;
+            let mut wet = 0.0;
+            for a in 0..n {
+                for b in 0..n {
+                    let mut p = nalgebra::Point3::origin();
+                    p[u] = (size[u] * ((a as f64 + 0.5) / n as f64 - 0.5)) as Real;
+                    p[v] = (size[v] * ((b as f64 + 0.5) / n as f64 - 0.5)) as Real;
+                    let mut ends = [0.0f64; 2];
+                    for (e, sign) in [-0.5, 0.5].into_iter().enumerate() {
+                        p[up] = (size[up] * sign) as Real;
+                        ends[e] = pose.transform_point(&p).z as f64;
+                    }
+                    let (lo_z, hi_z) = (ends[0].min(ends[1]), ends[0].max(ends[1]));
+                    wet += if hi_z - lo_z > 1e-12 {
+                        ((level - lo_z) / (hi_z - lo_z)).clamp(0.0, 1.0)
+                    } else {
+                        (level > lo_z) as u8 as f64
+                    };
+                }
+            }
+            wet / (n * n) as f64
+        }
+        _ => return None,
     })
 }
+
+/// Columns along each of a box's two other axes for its submerged fraction: exact for
+/// an upright box, and the midpoint rule's error across tilted columns is of order
+/// 1 / BOX_CELLS^2 (1e-3).
+const BOX_CELLS: usize = 32;
 
 fn to_vec(p: &[f64; 3]) -> Vec3 {
     Vec3::new(p[0] as Real, p[1] as Real, p[2] as Real)

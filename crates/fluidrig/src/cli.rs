@@ -299,6 +299,22 @@ enum BenchCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// The floating box's submerged fraction at rest against Archimedes, at several
+    /// particle sizes and densities under both solvers (table and JSON).
+    Buoyancy {
+        /// Folder for buoyancy.md and buoyancy.json.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// Particle radii in m (the scene's 3 mm, 1.5x and 2x coarser by default).
+        #[arg(long, value_delimiter = ',', default_values_t = [0.003, 0.0045, 0.006])]
+        radii: Vec<f64>,
+        /// Box densities in kg/m^3.
+        #[arg(long, value_delimiter = ',', default_values_t = [250.0, 500.0, 750.0])]
+        densities: Vec<f64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// The paper's 2D sampling experiment (table and SVG plot) and the sphere timing.
     Sampling2d {
         /// Folder for sampling2d.svg and sampling2d.json.
@@ -508,6 +524,16 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             let pool = thread_pool(threads)?;
             pool.install(|| bench::loads::loads(&out, &radii, duration_factor))
+        }
+        Command::Bench { which: BenchCommand::Buoyancy { out, radii, densities, threads } } => {
+            if let Some(r) = radii.iter().find(|r| !(r.is_finite() && **r >= 0.001 && **r <= 0.01)) {
+                return Err(input_error(format!("--radii: {r} m is outside [0.001, 0.01] m")));
+            }
+            if let Some(d) = densities.iter().find(|d| !(d.is_finite() && **d > 0.0 && **d < 1000.0)) {
+                return Err(input_error(format!("--densities: {d} kg/m^3 does not float (0, 1000)")));
+            }
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::buoyancy::buoyancy(&out, &radii, &densities))
         }
         Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
             let pool = thread_pool(threads)?;

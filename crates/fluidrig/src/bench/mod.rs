@@ -1,6 +1,7 @@
 //! `fluidrig bench ...`: timings and their context, printed as tables and JSON.
 //! Nothing here is asserted; tests check physics, benchmarks report cost.
 
+pub mod buoyancy;
 pub mod fuzz;
 pub mod loads;
 pub mod record;
