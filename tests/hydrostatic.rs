@@ -165,3 +165,76 @@ fn a_wall_pressure_disc_is_refused_off_the_walls() {
         assert!(err.message.contains(says), "{probe}: {err}");
     }
 }
+
+/// A pressure sensor lies on a wall (its normal is the wall's) or on a named body (its
+/// normal given, in the body's frame); continuity density is WCSPH's, under global
+/// steps, and its diffusion is read only with it.
+#[test]
+fn pressure_sensors_and_continuity_density_are_checked() {
+    let text = std::fs::read_to_string(common::repo_path("config/scenes/hydrostatic.yaml")).expect("read");
+    let (head, _) = text.split_once("probes:").expect("a probes block");
+    let (_, tail) = text.split_once("# The lattice start").expect("the settle block after the probes");
+    let body = "bodies:\n  - { name: cube, shape: { type: box, size_m: [0.02, 0.02, 0.02] }, density_kg_m3: 500.0, \
+                position_m: [0.05, 0.025, 0.12] }\n";
+    let with = |probe: &str| {
+        fluidrig_sim::scene::Scene::from_yaml(
+            &format!("{head}{body}probes:\n  - {{ kind: pressure_sensor, {probe} }}\n# The lattice start{tail}"),
+            "s.yaml",
+            "s",
+        )
+    };
+    let ok = with("point_m: [0.1, 0.025, 0.05], diameter_m: 0.004").expect("on the x = 0.1 wall");
+    let fluidrig_sim::scene::ProbeKind::PressureSensor { normal, radius, ref body, .. } = ok.probes[0].kind else {
+        panic!("a sensor")
+    };
+    assert_eq!((normal, radius, body.clone()), ([-1.0, 0.0, 0.0], 0.002, None), "the wall's normal into the fluid");
+    let ok = with("point_m: [0.0, 0.0, -0.01], normal: [0.0, 0.0, -2.0], diameter_m: 0.004, body: cube")
+        .expect("on the cube's bottom face");
+    let fluidrig_sim::scene::ProbeKind::PressureSensor { normal, .. } = ok.probes[0].kind else { panic!("a sensor") };
+    assert_eq!(normal, [0.0, 0.0, -1.0], "normalised");
+    for (probe, field, says) in [
+        ("point_m: [0.05, 0.025, 0.05], diameter_m: 0.004", "probes[0].point_m", "no wall"),
+        (
+            "point_m: [0.1, 0.025, 0.05], diameter_m: 0.004, normal: [1.0, 0.0, 0.0]",
+            "probes[0].normal",
+            "wall's normal",
+        ),
+        ("point_m: [0.1, 0.025, 0.05], diameter_m: 0.0", "probes[0].diameter_m", ""),
+        ("point_m: [0.0, 0.0, 0.0], diameter_m: 0.004, body: cube", "probes[0].normal", "needs"),
+        (
+            "point_m: [0.0, 0.0, 0.0], diameter_m: 0.004, body: cube, normal: [0.0, 0.0, 0.0]",
+            "probes[0].normal",
+            "zero",
+        ),
+        (
+            "point_m: [0.0, 0.0, 0.0], diameter_m: 0.004, body: nobody, normal: [0.0, 0.0, 1.0]",
+            "probes[0].body",
+            "no body",
+        ),
+        (
+            "point_m: [.nan, 0.0, 0.0], diameter_m: 0.004, body: cube, normal: [0.0, 0.0, 1.0]",
+            "probes[0].point_m[0]",
+            "",
+        ),
+    ] {
+        let err = with(probe).expect_err(probe);
+        assert_eq!(err.field, field, "{probe}: {err}");
+        assert!(err.message.contains(says), "{probe}: {err}");
+    }
+    let solver = |extra: &str, stepping: &str| {
+        let t = text.replace("  boundary_adhesion: 0.0\n", &format!("  boundary_adhesion: 0.0\n{extra}"));
+        let t = t.replace("  mode: global_cfl\n", &format!("  mode: {stepping}\n"));
+        fluidrig_sim::scene::Scene::from_yaml(&t, "s.yaml", "s")
+    };
+    let ok = solver("  density: continuity\n", "global_cfl").expect("continuity density");
+    assert_eq!(ok.solver.density, fluidrig_sph::wcsph::Density::Continuity { delta: 0.1 });
+    for (extra, stepping, field) in [
+        ("  density_diffusion: 0.1\n", "global_cfl", "solver.density_diffusion"),
+        ("  density: continuity\n  density_diffusion: 2.0\n", "global_cfl", "solver.density_diffusion"),
+        ("  density: continuity\n  method: dfsph\n", "global_cfl", "solver.density"),
+        ("  density: continuity\n", "individual", "solver.density"),
+    ] {
+        let err = solver(extra, stepping).expect_err(extra);
+        assert_eq!(err.field, field, "{extra}: {err}");
+    }
+}
