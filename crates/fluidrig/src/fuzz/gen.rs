@@ -211,6 +211,12 @@ pub fn scene(g: &mut Gen) -> String {
     let method = g.pick(&["wcsph", "dfsph"]);
     let method = g.or_bad(method, &["sph?", ""]);
     solver.push(("method", Value::from(method)));
+    if g.chance(1, 4) && (method == "wcsph" || g.bad()) {
+        solver.push(("density", Value::from(g.or_bad("continuity", &["sum", "summation"]))));
+        if g.chance(1, 2) {
+            solver.push(("density_diffusion", f(g.num(0.1))));
+        }
+    }
     if g.chance(1, 2) && (method == "dfsph" || g.bad()) {
         let keys = [
             ("max_density_error", 5e-4),
@@ -380,6 +386,31 @@ fn probe(g: &mut Gen, bodies: &[String]) -> Value {
     match g.int(0, if bodies.is_empty() { 3 } else { 4 }) {
         0 if g.chance(1, 2) => {
             map(vec![("kind", Value::from("pressure")), rate, ("point_m", seq3(g.num3([0.05, 0.05, 0.01])))])
+        }
+        0 if g.chance(1, 2) && !bodies.is_empty() => {
+            // A transducer on a body's face, in its frame; no normal or a zero one when it goes wrong.
+            let mut m = vec![
+                ("kind", Value::from("pressure_sensor")),
+                rate,
+                ("point_m", seq3(g.num3([0.01, 0.01, 0.01]))),
+                ("diameter_m", f(g.num(0.004))),
+                ("body", Value::from(g.or_bad(bodies[0].clone(), &["x".to_string()]))),
+            ];
+            if !g.bad() {
+                m.push(("normal", seq3(g.or_bad([0.0, 0.0, 1.0], &[[0.0; 3], [f64::NAN, 0.0, 1.0]]))));
+            }
+            map(m)
+        }
+        0 if g.chance(1, 2) => {
+            // On the floor, mostly; off every wall when it goes wrong.
+            let z = g.or_bad(0.0, &[0.01, -1e-3, f64::NAN]);
+            let point = [g.num(0.05), g.num(0.05), z];
+            map(vec![
+                ("kind", Value::from("pressure_sensor")),
+                rate,
+                ("point_m", seq3(point)),
+                ("diameter_m", f(g.num(0.004))),
+            ])
         }
         0 => {
             // On the floor, mostly; off every wall, on an edge or too wide when it goes wrong.
