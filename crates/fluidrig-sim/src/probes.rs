@@ -1,6 +1,6 @@
 //! Probes declared in the scene, sampled at their rates of simulated time.
 
-use crate::bodies::wall_sheet_offset;
+use crate::bodies::{to_vec3, wall_sheet_offset};
 use crate::coupling::{BodyState, Coupling};
 use crate::scene::{Primitive, Probe, ProbeKind, Scene};
 use fluidrig_sph::boundary_akinci2012::STATIC;
@@ -114,19 +114,17 @@ impl ProbeSet {
             s.next = (t * s.probe.rate_hz + 1e-9).floor() as u64 + 1;
             s.series.t.push(t);
             match (&s.probe.kind, &mut s.series.value) {
-                (ProbeKind::Pressure { point }, ProbeValues::Scalar(v)) => {
-                    v.push(world.pressure_at(Vec3::new(point[0] as Real, point[1] as Real, point[2] as Real)))
-                }
+                (ProbeKind::Pressure { point }, ProbeValues::Scalar(v)) => v.push(world.pressure_at(to_vec3(*point))),
                 (ProbeKind::WallPressure { point, axis, sign, radius }, ProbeValues::Scalar(v)) => {
                     let mut n = Vec3::zeros();
                     n[*axis] = *sign as Real;
-                    let c = Vec3::new(point[0] as Real, point[1] as Real, point[2] as Real);
+                    let c = to_vec3(*point);
                     v.push(world.wall_pressure(c, n, *radius as Real, offset, spacing))
                 }
                 (ProbeKind::PressureSensor { point, normal, radius, body }, ProbeValues::Scalar(v)) => {
-                    let (mut c, mut n) = (to_vec(point), to_vec(normal));
+                    let (mut c, mut n) = (to_vec3(*point), to_vec3(*normal));
                     let mut owner = STATIC;
-                    let mut within = Some((to_vec(&container.0), to_vec(&container.1)));
+                    let mut within = Some((to_vec3(container.0), to_vec3(container.1)));
                     if let Some(body) = body {
                         within = None;
                         // Validation checked the name; a scene always builds its bodies.
@@ -134,7 +132,7 @@ impl ProbeSet {
                             v.push(f64::NAN);
                             continue;
                         };
-                        let pose = isometry(&cp.state(i));
+                        let pose = cp.state(i).isometry().cast::<Real>();
                         c = pose.transform_point(&c.into()).coords;
                         n = pose.rotation * n;
                         owner = i as u32;
@@ -236,7 +234,7 @@ fn submerged_fraction(
         Primitive::Box { size } => {
             // Columns along the box's axis nearest the vertical, each cut exactly by the
             // level (its height is linear along it); the midpoint rule across them.
-            let pose = isometry(st);
+            let pose = st.isometry().cast::<Real>();
             let axes = pose.rotation.to_rotation_matrix();
             let up = (0..3).max_by(|&a, &b| axes[(2, a)].abs().total_cmp(&axes[(2, b)].abs())).unwrap_or(2);
             let (u, v) = ((up + 1) % 3, (up + 2) % 3);
@@ -270,14 +268,3 @@ fn submerged_fraction(
 /// an upright box, and the midpoint rule's error across tilted columns is of order
 /// 1 / BOX_CELLS^2 (1e-3).
 const BOX_CELLS: usize = 32;
-
-fn to_vec(p: &[f64; 3]) -> Vec3 {
-    Vec3::new(p[0] as Real, p[1] as Real, p[2] as Real)
-}
-
-/// A body's pose, in the fluid's precision.
-fn isometry(st: &BodyState) -> nalgebra::Isometry3<Real> {
-    let [x, y, z, w] = st.orientation_xyzw.map(|c| c as Real);
-    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
-    nalgebra::Isometry3::from_parts(to_vec(&st.position_m).into(), rot)
-}

@@ -137,7 +137,7 @@ impl FluidWorld {
     /// Neighbour lists of the active particles (all without individual steps), and
     /// their summed densities; inactive ones get empty lists and keep their density
     /// (see [`Self::compute_densities`]). Under continuity density the sums go aside,
-    /// as the cap of the integrated densities ([`Self::integrate`]).
+    /// as the cap of the integrated densities ([`Self::compute_densities`]).
     pub fn build_lists(&mut self) {
         let h = self.params.h;
         let f = &mut self.fluid;
@@ -374,10 +374,11 @@ impl FluidWorld {
             });
             if let Density::Continuity { .. } = self.params.density {
                 // No lower than a lone particle's summed density, m W(0): a particle
-                // flying apart from its neighbours would otherwise thin towards zero,
+                // flying apart from its neighbours could otherwise thin towards zero,
                 // where the viscosity's 1 / (rho_i + rho_j) and the boundary friction's
-                // 1 / rho_i grow without bound (measured: a splash in the Lobovsky dam
-                // break reached the speed of sound within a step).
+                // 1 / rho_i grow without bound. A guard: no run measured here reached
+                // it (the Lobovsky blow-up was a density running up, which the cap in
+                // `compute_densities` stops).
                 let floor = self.params.mass * self.kernel.w(0.0);
                 f.rho.par_iter_mut().zip(f.drho.par_iter()).for_each(|(r, d)| *r = (*r + d * dt).max(floor));
             }

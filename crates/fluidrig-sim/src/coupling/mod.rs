@@ -45,6 +45,17 @@ pub struct BodyState {
     pub submerged_fraction: Option<f64>,
 }
 
+impl BodyState {
+    /// The body's pose as an isometry (its quaternion normalised).
+    pub fn isometry(&self) -> nalgebra::Isometry3<f64> {
+        let (p, q) = (self.position_m, self.orientation_xyzw);
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(p[0], p[1], p[2]),
+            nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
+        )
+    }
+}
+
 /// One coupled rigid body: a primitive body, or one link group of a URDF body.
 pub struct CoupledBody {
     /// The scene's name for a primitive or a URDF's root group; `BODY/LINK` for the

@@ -6,7 +6,6 @@
 //! one vanish.
 
 use super::cloud::{Header, Time};
-use super::topics::isometry;
 use super::{ColorRgba, Marker, MarkerArray, Pose, Quaternion, Vector3};
 use fluidrig_sim::assets::ShapeSource;
 use fluidrig_sim::snapshot::Snapshot;
@@ -61,7 +60,7 @@ pub fn markers(snap: &Snapshot, world_frame: &str) -> MarkerArray {
         ..base("tank", 0)
     });
     for b in &snap.bodies {
-        let at = isometry(&b.state);
+        let at = b.state.isometry();
         for (k, (in_body, shape)) in b.shapes.iter().enumerate() {
             let mut m = Marker {
                 pose: pose_of(&(at * in_body)),

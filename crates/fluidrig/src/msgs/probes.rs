@@ -10,7 +10,7 @@
 //! | `fluid_stats` | `diagnostic_msgs/DiagnosticArray` (one status, a key per field) |
 
 use super::cloud::{Header, Time};
-use super::topics::{isometry, to_msg_pose};
+use super::topics::to_msg_pose;
 use super::{
     DiagnosticArray, DiagnosticStatus, Float64, FluidPressure, KeyValue, Odometry, Twist, Vector3, Wrench,
     WrenchStamped,
@@ -60,7 +60,7 @@ pub fn probe_message(probe: &Probe, t: f64, value: &SampleValue, world_frame: &s
                 _ => String::new(),
             };
             // nav_msgs/Odometry's twist is in the child frame: the body's axes.
-            let to_body = isometry(b).rotation.inverse();
+            let to_body = b.isometry().rotation.inverse();
             let twist = Twist {
                 linear: vector(to_body * nalgebra::Vector3::from(b.linear_velocity_m_s)),
                 angular: vector(to_body * nalgebra::Vector3::from(b.angular_velocity_rad_s)),
@@ -105,7 +105,7 @@ pub fn body_frame(b: &BodyPose) -> String {
 
 /// The fluid's force and torque on `b` (about its frame origin), in the body's frame.
 pub fn fluid_wrench(b: &BodyPose, stamp: Time) -> WrenchStamped {
-    let to_body = isometry(&b.state).rotation.inverse();
+    let to_body = b.state.isometry().rotation.inverse();
     WrenchStamped {
         header: Header { stamp, frame_id: body_frame(b) },
         wrench: Wrench {

@@ -7,7 +7,7 @@ use super::{Clock, JointState, Pose, PoseArray, Quaternion, TfMessage, Transform
 use fluidrig_sim::assets::TreeJointKind;
 use fluidrig_sim::coupling::BodyState;
 use fluidrig_sim::snapshot::Snapshot;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::Isometry3;
 use ros2_client::dds::rustdds::no_key::SerializerAdapter;
 use ros2_client::dds::rustdds::CDRSerializerAdapter;
 use serde::Serialize;
@@ -105,15 +105,6 @@ pub fn to_msg_pose(s: &BodyState) -> Pose {
     }
 }
 
-/// A body's pose as an isometry.
-pub(crate) fn isometry(s: &BodyState) -> Isometry3<f64> {
-    let (p, q) = (s.position_m, s.orientation_xyzw);
-    Isometry3::from_parts(
-        Translation3::new(p[0], p[1], p[2]),
-        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
-    )
-}
-
 fn stamped(header: &Header, parent: &str, child: String, iso: &Isometry3<f64>) -> TransformStamped {
     let (t, q) = (iso.translation.vector, iso.rotation);
     TransformStamped {
@@ -151,7 +142,7 @@ impl TfTree {
         for group in snap.bodies.chunk_by(|a, b| entity_of(&a.frame) == entity_of(&b.frame)) {
             let Some(tree) = group.iter().find_map(|b| b.tree.as_ref()) else {
                 for b in group {
-                    let tf = stamped(header, world, b.frame.clone(), &isometry(&b.state));
+                    let tf = stamped(header, world, b.frame.clone(), &b.state.isometry());
                     if b.dynamic { &mut t.moving } else { &mut t.fixed }.push(tf);
                 }
                 continue;
@@ -160,7 +151,7 @@ impl TfTree {
             // Each link: its world frame, whether it moves, which group holds it.
             let mut links: HashMap<&str, (Isometry3<f64>, bool, usize)> = HashMap::new();
             for (g, b) in group.iter().enumerate() {
-                let at = isometry(&b.state);
+                let at = b.state.isometry();
                 for (link, in_group) in b.links.iter() {
                     links.insert(link.as_str(), (at * in_group, b.dynamic, g));
                 }
