@@ -358,7 +358,11 @@ def main_full(c, n_fluid, dt):
     t_call = time.monotonic()
     r = c.call("step_simulation", StepSimulation.Request(steps=25))
     check(r.result.result == Result.RESULT_OK, f"step 25: {r.result.error_message}")
-    after = c.wait_for("the clock after stepping", lambda: next((m for tm, m in reversed(c.clock) if tm > t_call), None))
+    # The clock may tick mid-request (at 100 Hz of sim time) and its last tick may
+    # arrive after the reply (another topic): wait until it has been quiet a while.
+    after = c.wait_for("the clock to settle after stepping",
+                       lambda: c.clock[-1][1] if c.clock and c.clock[-1][0] > t_call
+                       and time.monotonic() - c.clock[-1][0] > 0.3 else None)
     t_after = after.clock.sec + 1e-9 * after.clock.nanosec
     # Constant steps of dt: 25 steps are 25 dt, to the clock's nanosecond rounding.
     check(abs((t_after - t_before) - 25 * dt) < 2e-9 * 25 + 1e-9,
