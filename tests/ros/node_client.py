@@ -7,6 +7,7 @@ with what it expected and what it saw; the script exits non-zero on the first fa
     python node_client.py names NAMESPACE NODE # remapped names only
 """
 
+import math
 import sys
 import time
 import threading
@@ -22,7 +23,7 @@ from sensor_msgs.msg import PointCloud2
 from geometry_msgs.msg import PoseArray
 from tf2_msgs.msg import TFMessage
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 from visualization_msgs.msg import Marker, MarkerArray
 from std_srvs.srv import Empty, SetBool
 from rcl_interfaces.srv import (
@@ -69,7 +70,8 @@ class Client(Node):
         self.create_subscription(TFMessage, "/tf", lambda m: self.add(self.tf, m), reliable)
         self.create_subscription(TFMessage, "/tf_static", lambda m: self.add(self.tf_static, m), latched)
         self.create_subscription(Clock, "/clock", lambda m: self.add(self.clock, m), reliable)
-        self.markers = []
+        self.markers, self.rtf = [], []
+        self.create_subscription(Float64, f"{base}/real_time_factor", lambda m: self.add(self.rtf, m), reliable)
         self.create_subscription(MarkerArray, f"{base}/markers", lambda m: self.add(self.markers, m), reliable)
         self.cli = {}
         for name, t in [("get_simulator_features", GetSimulatorFeatures), ("spawn_entity", SpawnEntity),
@@ -113,14 +115,19 @@ class Client(Node):
         with self.lock:
             lst.append((time.monotonic(), m))
 
-    def call(self, name, req, timeout=30.0):
-        fut = self.cli[name].call_async(req)
-        end = time.monotonic() + timeout
-        while not fut.done():
-            if time.monotonic() > end:
-                raise AssertionError(f"{name}: no answer in {timeout} s")
-            time.sleep(0.01)
-        return fut.result()
+    def call(self, name, req, timeout=30.0, tries=1):
+        """The answer to `req`; a query (`tries` > 1) is asked again after timeout / tries
+        without an answer: a request sent while the server's reply writer has not yet
+        matched this client's reader is lost (DDS discovery; seen once in about 15
+        runs as the first call of a fresh client)."""
+        for _ in range(tries):
+            fut = self.cli[name].call_async(req)
+            end = time.monotonic() + timeout / tries
+            while not fut.done() and time.monotonic() <= end:
+                time.sleep(0.01)
+            if fut.done():
+                return fut.result()
+        raise AssertionError(f"{name}: no answer in {timeout} s ({tries} tries)")
 
     def wait_for(self, what, pred, timeout=30.0):
         end = time.monotonic() + timeout
@@ -185,7 +192,7 @@ def main_full(c, n_fluid, dt):
 
     # --- the node starts paused (start_paused:=true); play, then the cloud: count,
     # fields, the fluid falls under gravity
-    r = c.call("get_simulation_state", GetSimulationState.Request())
+    r = c.call("get_simulation_state", GetSimulationState.Request(), tries=3)
     check(r.state.state == SimulationState.STATE_PAUSED, f"start_paused:=true starts paused: {state_name(r.state.state)}")
     r = c.call("set_simulation_state", SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PLAYING)))
     check(r.result.result == Result.RESULT_OK, f"play: {r.result.error_message}")
@@ -227,6 +234,18 @@ def main_full(c, n_fluid, dt):
                         lambda: (lambda f: f if len(f) > 2 and f[-1] - f[0] >= 1.0 else None)(c.timer_fired()), timeout=90.0)
     rate = (len(window) - 1) / (window[-1] - window[0])
     check(abs(rate - 50.0) <= 5.0, f"a 50 Hz sim-time timer fires {rate:.1f} times a simulated second ({len(window)} firings)")
+
+    # --- real_time_factor: every wall second of play, simulated over wall seconds; the
+    # same ratio as /clock's progress against its arrival times over those seconds
+    # (a factor 2 allows for the windows' different ends)
+    rtf = c.wait_for("two real_time_factor messages", lambda: list(c.rtf) if len(c.rtf) >= 2 else None)
+    (w0, _), (w1, last) = rtf[0], rtf[-1]
+    with c.lock:
+        span = [(tm, m.clock.sec + 1e-9 * m.clock.nanosec) for tm, m in c.clock if w0 <= tm <= w1]
+    by_clock = (span[-1][1] - span[0][1]) / (span[-1][0] - span[0][0])
+    mean_rtf = sum(m.data for _, m in rtf[1:]) / (len(rtf) - 1)
+    check(all(math.isfinite(m.data) and m.data > 0 for _, m in rtf) and 0.5 <= mean_rtf / by_clock <= 2.0,
+          f"real_time_factor {mean_rtf:.3f} over {len(rtf)} messages; /clock's progress says {by_clock:.3f}")
 
     # --- poses and TF
     pa = c.wait_for("poses", lambda: c.poses[-1][1] if c.poses else None)
@@ -355,6 +374,10 @@ def main_full(c, n_fluid, dt):
     time.sleep(0.5)
     with c.lock:
         check(len(c.clock) == n_clock, "no clock ticks while paused")
+        n_rtf = len(c.rtf)
+    time.sleep(1.2)
+    with c.lock:
+        check(len(c.rtf) == n_rtf, "no real_time_factor while paused")
     t_call = time.monotonic()
     r = c.call("step_simulation", StepSimulation.Request(steps=25))
     check(r.result.result == Result.RESULT_OK, f"step 25: {r.result.error_message}")
@@ -436,7 +459,9 @@ def main_full(c, n_fluid, dt):
     c.call("step_simulation", StepSimulation.Request(steps=50))
     t_call = time.monotonic()
     c.call("reset", Empty.Request())
-    cloud_b = c.wait_for("the cloud after the second reset", lambda: next((m for tm, m in c.clouds if tm > t_call), None))
+    # (the 50 steps' last cloud may arrive after the steps' reply: the reset's is stamped 0)
+    cloud_b = c.wait_for("the cloud after the second reset",
+                         lambda: next((m for tm, m in c.clouds if tm > t_call and stamp(m.header) == 0.0), None))
     check(bytes(cloud_b.data) == bytes(cloud_a.data), "two resets give the same fluid, bit for bit")
 
     # --- std_srvs pause
@@ -498,11 +523,19 @@ def main_full(c, n_fluid, dt):
 def main_names(c):
     for name in ["spawn_entity", "get_simulation_state"]:
         check(c.cli[name].wait_for_service(timeout_sec=30.0), f"service {c.prefix}/{name} is served")
-    r = c.call("get_simulation_state", GetSimulationState.Request())
+    r = c.call("get_simulation_state", GetSimulationState.Request(), tries=3)
     check(r.state.state == SimulationState.STATE_PAUSED, "start_paused:=true starts paused")
     base = c.prefix.rsplit("/", 1)[0]
     types = c.wait_for("remapped topics", lambda: (lambda t: t if f"{base}/water/cloud" in t else None)(dict(c.get_topic_names_and_types())))
-    pubs = c.get_publishers_info_by_topic(f"{base}/water/cloud")
+    # The writer is discovered (DDS) before the node's graph message names its node:
+    # wait for the name (rclpy says _CREATED_BY_BARE_DDS_APP_ until then).
+    def named():
+        p = c.get_publishers_info_by_topic(f"{base}/water/cloud")
+        return p if p and all(i.node_name != "_CREATED_BY_BARE_DDS_APP_" for i in p) else None
+    try:
+        pubs = c.wait_for("the cloud's publisher to be named", named, timeout=10.0)
+    except AssertionError:
+        pubs = c.get_publishers_info_by_topic(f"{base}/water/cloud")
     check([(p.node_name, p.node_namespace, p.topic_type) for p in pubs] == [("water", base, "sensor_msgs/msg/PointCloud2")],
           f"the cloud is published by node {base}/water on the remapped name: {[(p.node_name, p.node_namespace) for p in pubs]}")
     check(c.get_publishers_info_by_topic(f"{base}/fluid/particles") == [], "nothing is published on the name remapped away")

@@ -1,4 +1,4 @@
-//! fluidrig (WCSPH, Akinci boundaries) and salva3d (DFSPH) on the same dam break, in
+//! fluidrig (WCSPH and DFSPH, Akinci boundaries) and salva3d (DFSPH) on the same dam break, in
 //! one run: `cargo bench --bench salva_side_by_side [-- --particles N --threads T]`.
 //!
 //! The scene is `bench speed`'s 3D Koshizuka & Oka dam break (column L = 0.146 m, 2L
@@ -13,6 +13,7 @@
 //! Timings are not asserted anywhere.
 
 use fluidrig::bench::speed_scene;
+use fluidrig_sim::scene::{Method, Scene};
 use fluidrig_sim::sim::Simulation;
 use fluidrig_sph::boundary_akinci2012::BoundarySource;
 use fluidrig_sph::time::{Cfl, Stepper};
@@ -40,6 +41,8 @@ struct Side {
     us_per_particle_step: f64,
     /// salva only: cost per particle per 5 ms frame.
     us_per_particle_frame: Option<f64>,
+    /// fluidrig's DFSPH only: its iterations a step (density, divergence).
+    iterations_per_step: Option<(f64, f64)>,
     wall_s_per_simulated_s: f64,
     /// How far the run got (salva may stop early).
     simulated_s: f64,
@@ -146,11 +149,26 @@ fn main() -> anyhow::Result<()> {
         // Individual steps at the global numbers (twice the paper's individual ones).
         ("fluidrig individual, CFL x2, no ac.", c_auto, Stepper::Individual(no_acoustic)),
     ];
+    let mut scenes: Vec<(&'static str, Scene)> = variants
+        .into_iter()
+        .map(|(label, c, stepper)| {
+            let mut sc = scene.clone();
+            sc.solver.speed_of_sound = c;
+            sc.time_stepping = stepper;
+            (label, sc)
+        })
+        .collect();
+    // DFSPH (its velocity condition, 0.4 diameters a step), with the WCSPH rows' step
+    // bound and with salva's 5 ms frame as the bound.
+    for (label, dt_max) in [("fluidrig DFSPH, dt_max 1 ms", 1e-3), ("fluidrig DFSPH, dt_max 5 ms", SALVA_FRAME)] {
+        let mut sc = scene.with_method(Method::dfsph());
+        if let Stepper::GlobalCfl(c) = &mut sc.time_stepping {
+            c.dt_max = dt_max;
+        }
+        scenes.push((label, sc));
+    }
     let mut sides = Vec::new();
-    for (label, c, stepper) in variants {
-        let mut sc = scene.clone();
-        sc.solver.speed_of_sound = c;
-        sc.time_stepping = stepper;
+    for (label, sc) in scenes {
         let mut sim = Simulation::new(&sc)?;
         let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
         let (mut wall, mut next) = (0.0, 0.0);
@@ -167,6 +185,9 @@ fn main() -> anyhow::Result<()> {
             wall += t0.elapsed().as_secs_f64();
         }
         println!("  {label}: {} steps in {wall:.1} s", sim.steps);
+        if sim.solve_stats.unconverged > 0 {
+            println!("  ({} steps' solves stopped unconverged)", sim.solve_stats.unconverged);
+        }
         sides.push(Side {
             solver: label,
             fluid_particles: n,
@@ -174,6 +195,11 @@ fn main() -> anyhow::Result<()> {
             wall_s: wall,
             us_per_particle_step: wall * 1e6 / (sim.steps as f64 * n as f64),
             us_per_particle_frame: None,
+            iterations_per_step: sim.world.dfsph.is_some().then(|| {
+                let st = &sim.solve_stats;
+                let n = st.steps.max(1) as f64;
+                (st.density_iterations as f64 / n, st.divergence_iterations as f64 / n)
+            }),
             wall_s_per_simulated_s: wall / duration,
             simulated_s: duration,
             mean_density_error: mean(&dens),
@@ -227,6 +253,7 @@ fn main() -> anyhow::Result<()> {
         wall_s: wall,
         us_per_particle_step: wall * 1e6 / (substeps as f64 * n as f64),
         us_per_particle_frame: Some(wall * 1e6 / (frames as f64 * n as f64)),
+        iterations_per_step: None,
         wall_s_per_simulated_s: wall / t.max(1e-9),
         simulated_s: t,
         mean_density_error: mean(&dens),
@@ -239,14 +266,24 @@ fn main() -> anyhow::Result<()> {
 
     sides.push(salva);
     println!(
-        "{:<36} {:>7} {:>8} {:>10} {:>11} {:>12} {:>10} {:>10} {:>9}",
-        "solver", "steps", "wall s", "us/p-step", "us/p-frame", "wall s/sim s", "mean |err|", "mean compr", "front RMS"
+        "{:<36} {:>7} {:>9} {:>8} {:>10} {:>11} {:>12} {:>10} {:>10} {:>9}",
+        "solver",
+        "steps",
+        "its/step",
+        "wall s",
+        "us/p-step",
+        "us/p-frame",
+        "wall s/sim s",
+        "mean |err|",
+        "mean compr",
+        "front RMS"
     );
     for s in &sides {
         println!(
-            "{:<36} {:>7} {:>8.2} {:>10.3} {:>11} {:>12.1} {:>9.2}% {:>9.2}% {:>8.1}%",
+            "{:<36} {:>7} {:>9} {:>8.2} {:>10.3} {:>11} {:>12.1} {:>9.2}% {:>9.2}% {:>8.1}%",
             s.solver,
             s.steps,
+            s.iterations_per_step.map_or("-".into(), |(d, v)| format!("{d:.1}+{v:.1}")),
             s.wall_s,
             s.us_per_particle_step,
             s.us_per_particle_frame.map_or("-".into(), |v| format!("{v:.3}")),

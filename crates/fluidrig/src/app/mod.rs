@@ -79,6 +79,8 @@ pub fn frame_due(t: f64, next: f64, rate: f64) -> bool {
 /// The physics thread's state.
 /// How often `fluidrig run` logs its real-time factor while playing.
 pub const RTF_LOG_PERIOD: Duration = Duration::from_secs(5);
+/// How often it offers it on the `real_time_factor` topic.
+pub const RTF_TOPIC_PERIOD: Duration = Duration::from_secs(1);
 
 pub struct Physics {
     pub(crate) sim: Simulation,
@@ -97,6 +99,11 @@ pub struct Physics {
     /// Wall clock and simulated time at the start of the real-time factor's window
     /// (restarted with the pacing; see [`Physics::log_real_time_factor`]).
     rtf_window: (Instant, f64),
+    /// The same for the `real_time_factor` topic ([`RTF_TOPIC_PERIOD`]).
+    rtf_topic_window: (Instant, f64),
+    /// Where the real-time factor goes for the topic (a value the ROS side has not
+    /// taken is dropped).
+    pub(crate) rtf: Option<async_channel::Sender<f64>>,
     frames: async_channel::Sender<Frame>,
     /// Set by the ROS side when the cloud has subscribers.
     pub(crate) want_cloud: Arc<AtomicBool>,
@@ -163,6 +170,8 @@ impl Physics {
             bodies_changed: true,
             pace_origin: (Instant::now(), t),
             rtf_window: (Instant::now(), t),
+            rtf_topic_window: (Instant::now(), t),
+            rtf: None,
             frames,
             want_cloud,
             dropped: Arc::new(AtomicU64::new(0)),
@@ -190,12 +199,21 @@ impl Physics {
     pub fn restart_pacing(&mut self) {
         self.pace_origin = (Instant::now(), self.sim.t);
         self.rtf_window = self.pace_origin;
+        self.rtf_topic_window = self.pace_origin;
     }
 
-    /// Every [`RTF_LOG_PERIOD`] of wall time spent playing, logs the real-time factor
-    /// reached over it: simulated over wall seconds (at most the pacing target
+    /// Every [`RTF_TOPIC_PERIOD`] of wall time spent playing, offers the real-time
+    /// factor reached over it to the topic; every [`RTF_LOG_PERIOD`], logs it: simulated over wall seconds (at most the pacing target
     /// `real_time_factor` when that is set; 0 runs unpaced).
     fn log_real_time_factor(&mut self) {
+        let (wall0, t0) = self.rtf_topic_window;
+        let wall = wall0.elapsed();
+        if wall >= RTF_TOPIC_PERIOD {
+            if let Some(tx) = &self.rtf {
+                let _ = tx.try_send((self.sim.t - t0) / wall.as_secs_f64());
+            }
+            self.rtf_topic_window = (Instant::now(), self.sim.t);
+        }
         let (wall0, t0) = self.rtf_window;
         let wall = wall0.elapsed();
         if wall < RTF_LOG_PERIOD {

@@ -137,12 +137,14 @@ pub fn run(
     // Ticks wait here while the ROS side is busy: 0.64 s of simulated time at 100 Hz.
     let (clock_tx, clock_rx) = async_channel::bounded::<f64>(64);
     let (probes_tx, probes_rx) = async_channel::bounded::<crate::app::ProbeBatch>(256);
+    let (rtf_tx, rtf_rx) = async_channel::bounded::<f64>(4);
     let want_cloud = Arc::new(AtomicBool::new(false));
     let state = if config.start_paused { RunState::Paused } else { RunState::Playing };
     let mut physics = Physics::new(sim, scene, state, config.clone(), frames_tx, want_cloud.clone());
     physics.republish_hz = republish_hz;
     physics.clock = Some(clock_tx);
     physics.probe_samples = Some(probes_tx);
+    physics.rtf = Some(rtf_tx);
     if let Some(r) = record {
         let names = Topic::ALL.iter().map(|t| ros.resolve(t.name(), &node_name)).collect();
         physics.recorder = Some(start_recorder(r, &config, names, &node.borrow())?);
@@ -183,6 +185,11 @@ pub fn run(
             publishers.publish_clock(t);
         }
     };
+    let rtf_task = async {
+        while let Ok(x) = rtf_rx.recv().await {
+            publishers.publish_rtf(x);
+        }
+    };
     let probes_task = async {
         while let Ok(batch) = probes_rx.recv().await {
             let frame = world.lock().map(|w| w.clone()).unwrap_or_else(|_| "world".into());
@@ -195,6 +202,7 @@ pub fn run(
             _ = parameter_servers.serve(&node, &checker).fuse() => "parameter services closed".to_string(),
             _ = clock_task.fuse() => "the physics thread stopped".to_string(),
             _ = probes_task.fuse() => "the physics thread stopped".to_string(),
+            _ = rtf_task.fuse() => "the physics thread stopped".to_string(),
             why = stop_rx.recv().fuse() => why.unwrap_or("stop").to_string(),
             _ = frames_task.fuse() => "the physics thread stopped".to_string(),
             _ = params_task.fuse() => "parameters closed".to_string(),

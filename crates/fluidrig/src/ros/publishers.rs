@@ -76,6 +76,8 @@ pub struct Publishers {
     wrench: Outlet<Publisher<WrenchStamped>>,
     /// `markers`: the tank and the bodies' shapes, every frame while subscribed.
     markers: Outlet<Publisher<MarkerArray>>,
+    /// `real_time_factor`: simulated over wall seconds, every wall second of play.
+    rtf: Publisher<Float64>,
     /// Whether the entity topic limit was reported.
     entity_cap_said: std::cell::Cell<bool>,
     /// Per probe (by name), its topic, made at its first sample.
@@ -126,7 +128,10 @@ impl Publishers {
             publisher: create_publisher(node, &topic, ("geometry_msgs", "WrenchStamped"), Qos::DEFAULT)?,
             topic,
         };
+        let rtf =
+            create_publisher(node, &ros.resolve("real_time_factor", node_name), ("std_msgs", "Float64"), Qos::DEFAULT)?;
         Ok(Publishers {
+            rtf,
             cloud,
             poses,
             tf,
@@ -325,6 +330,11 @@ impl Publishers {
         }
         // ROS topic /a/b is DDS topic rt/a/b.
         cache.1.contains(&format!("rt/{}", topic.trim_start_matches('/')))
+    }
+
+    /// Publishes a real-time factor on `real_time_factor`.
+    pub fn publish_rtf(&self, rtf: f64) {
+        let _ = self.rtf.publish(Float64 { data: rtf });
     }
 
     /// Publishes simulated time `t` on `/clock`.
