@@ -74,14 +74,11 @@ fn floating_box(method: Method) {
     let late: Vec<_> = s.iter().filter(|(t, _)| *t >= 0.9).collect();
     assert!(late.len() >= 20);
     // The submerged fraction is by volume at the box's tilt (it floats tilted by 45
-    // degrees). DFSPH: 0.02, issue 20's bound for buoyancy at any resolution (measured
-    // 0.489-0.499). WCSPH floats the box high: 0.446-0.456 measured, and 0.40 at 1.5x
-    // and 0.35 at 2x coarser (`fluidrig bench buoyancy`, README "Loads"): its mirrored
-    // boundary pressure holds the water about a third of a particle radius off the
-    // body, which adds (4 f + 1) g / L = 0.05 here. Bound 0.06 for WCSPH until that is
-    // mended (issue 20); the reading before the volume was taken, 0.476, was the
-    // fraction of the tilted box's height and hid it.
-    let bound = if method == Method::Wcsph { 0.06 } else { 0.02 };
+    // degrees). 0.02, issue 20's bound for buoyancy at any resolution (measured
+    // 0.489-0.499 under DFSPH). WCSPH's boundary pressure used to be mirrored (2),
+    // which held the water about a third of a particle radius off the body and floated
+    // the box at 0.446-0.456; with 1 (the default since) it floats at 0.49-0.50.
+    let bound = 0.02;
     for (t, b) in &late {
         let f = b.submerged_fraction.expect("a box has a submerged fraction");
         assert!((f - 0.5).abs() <= bound, "{}: t = {t:.2}: submerged fraction {f:.3}", method.name());

@@ -70,6 +70,7 @@ fn fluid_at_rest_in_a_sampled_sphere_sees_rho0_in_its_first_layer_and_stays_insi
         alpha: sol.viscosity_alpha as Real,
         friction: sol.boundary_friction as Real,
         adhesion: 0.0,
+        boundary_pressure: fluidrig_sph::wcsph::DEFAULT_BOUNDARY_PRESSURE as f32,
         tension: false,
         gravity: Vec3::new(0.0, 0.0, -g as Real),
         density: Default::default(),

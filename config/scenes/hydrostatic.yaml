@@ -16,7 +16,7 @@ solver:
   rest_density_kg_m3: 1000.0
   speed_of_sound_m_s: auto
   viscosity_alpha: 0.1
-  boundary_friction: 0.5            # wall viscosity: damps the sloshing of particles in the tank's vertical corners
+  boundary_friction: 0.5            # wall viscosity (still water stays still without it too: README, "Boundary particles")
   boundary_adhesion: 0.0
 time_stepping:
   mode: global_cfl

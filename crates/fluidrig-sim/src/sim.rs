@@ -230,6 +230,7 @@ impl Simulation {
             alpha: s.viscosity_alpha as Real,
             friction: s.boundary_friction as Real,
             adhesion: s.boundary_adhesion as Real,
+            boundary_pressure: s.boundary_pressure as Real,
             tension: s.tension,
             gravity: to_vec3(scene.gravity),
             // Switched on below, once the world is built (`enable_continuity`).

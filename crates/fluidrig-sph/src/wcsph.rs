@@ -7,8 +7,10 @@
 //! - pressure: a_i -= sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij
 //! - artificial viscosity (Monaghan): Pi_ij = -nu min(v_ij . x_ij, 0) / (|x_ij|^2 + 0.01 h^2),
 //!   nu = 2 alpha h c_s / (rho_i + rho_j), a_i -= sum_j m Pi_ij grad W_ij
-//! - boundary pressure (Akinci eq. 10 with mirrored pressure): a_i -= kappa Psi_k p_i / rho_i^2
-//!   grad W_ik, kappa = 2 for p_i >= 0 and the scene's adhesion for p_i < 0
+//! - boundary pressure (Akinci eq. 10): a_i -= kappa Psi_k p_i / rho_i^2 grad W_ik, kappa
+//!   = `boundary_pressure` for p_i >= 0 (1 by default, the density's gradient; Akinci's
+//!   mirrored pressure is 2, see [`DEFAULT_BOUNDARY_PRESSURE`]) and the scene's adhesion
+//!   for p_i < 0
 //! - boundary friction (Akinci eq. 11): Pi_ik with nu = sigma h c_s / (2 rho_i)
 //!
 //! - or, with [`Density::Continuity`], density from the continuity equation with
@@ -49,6 +51,9 @@ pub struct WcsphParams {
     pub friction: f32,
     /// Boundary kappa for negative pressure (adhesion).
     pub adhesion: f32,
+    /// Boundary kappa for positive pressure: a boundary sample's pressure as a multiple
+    /// of the fluid particle's ([`DEFAULT_BOUNDARY_PRESSURE`], Akinci's mirrored 2).
+    pub boundary_pressure: f32,
     /// Keep negative pressure between fluid particles.
     pub tension: bool,
     /// Gravity.
@@ -56,6 +61,19 @@ pub struct WcsphParams {
     /// How densities are found: summed each step, or integrated.
     pub density: Density,
 }
+
+/// WCSPH's boundary pressure multiple, 1: the force of the density's own gradient (the
+/// boundary's share of rho_i moved by x_i, as DFSPH's `boundary_pressure` 1), which is
+/// conservative. Akinci 2012 mirrors the particle's pressure (2, the default until
+/// 2026-12-19), which is not a gradient: on the settled `hydrostatic` tank at
+/// `boundary_friction: 0` it kept 0.08-0.19 m/s at the vertical corner edges and a
+/// floor load swinging 805-1248 Pa (with 1: 0.010-0.019 m/s and 974 Pa against
+/// rho0 g H = 981), and floating boxes rode high (0.451 submerged for density 500,
+/// 0.345 at 6 mm particles; with 1: 0.496 and 0.467). With 1 the particles touching a
+/// wall hold about twice the pressure the wall feels, so that a `pressure` probe
+/// extrapolated to a wall reads high (+46 %); the wall's own load (`wall_pressure`,
+/// `pressure_sensor`) reads right. README, "Boundary particles".
+pub const DEFAULT_BOUNDARY_PRESSURE: f64 = 1.0;
 
 /// delta-SPH's usual delta (Molteni & Colagrossi 2009; DualSPHysics' default).
 pub const DEFAULT_DENSITY_DIFFUSION: f64 = 0.1;
@@ -86,11 +104,12 @@ impl WcsphParams {
     }
 
     /// The boundary's share of a particle's p / rho^2 in its pressure force (Akinci's
-    /// kappa): mirrored (2) for p >= 0, the scene's adhesion below.
+    /// kappa): `boundary_pressure` ([`DEFAULT_BOUNDARY_PRESSURE`]) for p >= 0, the
+    /// scene's adhesion below.
     #[inline(always)]
     pub fn boundary_kappa(&self, p_rho2: f32) -> f32 {
         if p_rho2 >= 0.0 {
-            2.0 * p_rho2
+            self.boundary_pressure * p_rho2
         } else {
             self.adhesion * p_rho2
         }

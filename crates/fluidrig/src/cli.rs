@@ -311,6 +311,10 @@ enum BenchCommand {
         /// Box densities in kg/m^3.
         #[arg(long, value_delimiter = ',', default_values_t = [250.0, 500.0, 750.0])]
         densities: Vec<f64>,
+        /// WCSPH's boundary pressure multiples to run (`solver.boundary_pressure`: 2
+        /// mirrors, 1 is conservative), each a set of WCSPH rows.
+        #[arg(long, value_delimiter = ',', default_values_t = [2.0, 1.0])]
+        boundary_pressure: Vec<f64>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -525,15 +529,18 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::loads::loads(&out, &radii, duration_factor))
         }
-        Command::Bench { which: BenchCommand::Buoyancy { out, radii, densities, threads } } => {
+        Command::Bench { which: BenchCommand::Buoyancy { out, radii, densities, boundary_pressure, threads } } => {
             if let Some(r) = radii.iter().find(|r| !(r.is_finite() && **r >= 0.001 && **r <= 0.01)) {
                 return Err(input_error(format!("--radii: {r} m is outside [0.001, 0.01] m")));
             }
             if let Some(d) = densities.iter().find(|d| !(d.is_finite() && **d > 0.0 && **d < 1000.0)) {
                 return Err(input_error(format!("--densities: {d} kg/m^3 does not float (0, 1000)")));
             }
+            if let Some(b) = boundary_pressure.iter().find(|b| !(b.is_finite() && (0.0..=2.0).contains(*b))) {
+                return Err(input_error(format!("--boundary-pressure: {b} is outside [0, 2]")));
+            }
             let pool = thread_pool(threads)?;
-            pool.install(|| bench::buoyancy::buoyancy(&out, &radii, &densities))
+            pool.install(|| bench::buoyancy::buoyancy(&out, &radii, &densities, &boundary_pressure))
         }
         Command::Bench { which: BenchCommand::Sampling2d { out, iterations, threads } } => {
             let pool = thread_pool(threads)?;

@@ -117,6 +117,8 @@ pub struct Solver {
     pub viscosity_alpha: f64,
     pub boundary_friction: f64,
     pub(crate) boundary_adhesion: f64,
+    /// WCSPH's boundary pressure multiple (`fluidrig_sph::wcsph::DEFAULT_BOUNDARY_PRESSURE`).
+    pub boundary_pressure: f64,
     pub(crate) tension: bool,
     pub initial_jitter: f64,
 }

@@ -195,6 +195,9 @@ pub struct RawSolver {
     pub(crate) boundary_friction: f64,
     #[serde(default)]
     pub(crate) boundary_adhesion: f64,
+    /// WCSPH only (DFSPH's is `dfsph.boundary_pressure`).
+    #[serde(default)]
+    pub(crate) boundary_pressure: Option<f64>,
     #[serde(default)]
     pub(crate) tension: bool,
     #[serde(default)]

@@ -11,7 +11,7 @@ use super::{
     ProbeKind, Relaxation, Scene, SceneError, Settle, Solver,
 };
 use fluidrig_sph::time::{Cfl, Stepper};
-use fluidrig_sph::wcsph::{Density, DEFAULT_DENSITY_DIFFUSION};
+use fluidrig_sph::wcsph::{Density, DEFAULT_BOUNDARY_PRESSURE, DEFAULT_DENSITY_DIFFUSION};
 use fluidrig_sph::DfsphParams;
 use std::path::Path;
 
@@ -281,6 +281,20 @@ impl Checker<'_> {
             self.in_range("solver.initial_jitter", s.initial_jitter, 0.0, 0.5, "a fraction of the particle radius")?;
         let sound_factor = self.positive("solver.speed_of_sound_factor", s.speed_of_sound_factor)?;
         let method = self.method(s)?;
+        let boundary_pressure = match (s.boundary_pressure, &method) {
+            (None, _) => DEFAULT_BOUNDARY_PRESSURE,
+            (Some(_), Method::Dfsph(_)) => {
+                return Err(self
+                    .err("solver.boundary_pressure", "is WCSPH's; under DFSPH set `solver.dfsph.boundary_pressure`"))
+            }
+            (Some(x), Method::Wcsph) => self.in_range(
+                "solver.boundary_pressure",
+                x,
+                0.0,
+                2.0,
+                "the boundary's pressure as a multiple of the particle's: 2 mirrors it, 1 is conservative",
+            )?,
+        };
         let solver = Solver {
             density: self.density(s, &method)?,
             method,
@@ -291,6 +305,7 @@ impl Checker<'_> {
             viscosity_alpha: alpha,
             boundary_friction: friction,
             boundary_adhesion: adhesion,
+            boundary_pressure,
             tension: s.tension,
             initial_jitter: jitter,
         };

@@ -14,7 +14,7 @@ use std::time::Instant;
 /// One case of the benchmark.
 #[derive(Debug, Clone, Serialize)]
 pub struct BuoyancyRow {
-    pub method: &'static str,
+    pub method: String,
     pub particle_radius_m: f64,
     pub density_kg_m3: f64,
     /// Mean submerged fraction over the last 0.3 s, and its spread there.
@@ -29,9 +29,10 @@ pub struct BuoyancyRow {
 const DURATION: f64 = 1.2;
 const WINDOW: f64 = 0.3;
 
-/// The benchmark: `radii` (m) x `densities` (kg/m^3) x both solvers; a table in
-/// `buoyancy.md` and the rows in `buoyancy.json` under `out`.
-pub fn buoyancy(out: &Path, radii: &[f64], densities: &[f64]) -> anyhow::Result<()> {
+/// The benchmark: `radii` (m) x `densities` (kg/m^3) x WCSPH at each of
+/// `boundary_pressure` and DFSPH; a table in `buoyancy.md` and the rows in
+/// `buoyancy.json` under `out`.
+pub fn buoyancy(out: &Path, radii: &[f64], densities: &[f64], boundary_pressure: &[f64]) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let base = Scene::load(&root.join("config/scenes/floating_box.yaml")).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -44,10 +45,19 @@ pub fn buoyancy(out: &Path, radii: &[f64], densities: &[f64]) -> anyhow::Result<
         rayon::current_num_threads()
     );
     let mut rows = Vec::new();
-    for method in [Method::Wcsph, Method::dfsph()] {
+    let runs: Vec<(Method, Option<f64>)> =
+        boundary_pressure.iter().map(|&b| (Method::Wcsph, Some(b))).chain([(Method::dfsph(), None)]).collect();
+    for (method, bp) in runs {
+        let label = match bp {
+            Some(b) => format!("wcsph, boundary pressure {b}"),
+            None => method.name().to_string(),
+        };
         for &r in radii {
             for &rho in densities {
                 let mut scene = base.with_method(method);
+                if let Some(b) = bp {
+                    scene.solver.boundary_pressure = b;
+                }
                 scene.solver.particle_radius = r;
                 scene.duration = DURATION;
                 let rho_water = scene.solver.rest_density;
@@ -60,7 +70,7 @@ pub fn buoyancy(out: &Path, radii: &[f64], densities: &[f64]) -> anyhow::Result<
                 let outcome = sim.run_until(scene.duration, |_| {});
                 let wall_s = start.elapsed().as_secs_f64();
                 if let Err(e) = outcome {
-                    let _ = writeln!(md, "| {} | {:.1} | {rho} | stopped: {e} | | | |", method.name(), 1e3 * r);
+                    let _ = writeln!(md, "| {label} | {:.1} | {rho} | stopped: {e} | | | |", 1e3 * r);
                     continue;
                 }
                 let series = sim.probes.series();
@@ -76,7 +86,7 @@ pub fn buoyancy(out: &Path, radii: &[f64], densities: &[f64]) -> anyhow::Result<
                 let mean = f.iter().sum::<f64>() / f.len() as f64;
                 let (lo, hi) = f.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
                 let row = BuoyancyRow {
-                    method: method.name(),
+                    method: label.clone(),
                     particle_radius_m: r,
                     density_kg_m3: rho,
                     submerged: mean,

@@ -211,6 +211,9 @@ pub fn scene(g: &mut Gen) -> String {
     let method = g.pick(&["wcsph", "dfsph"]);
     let method = g.or_bad(method, &["sph?", ""]);
     solver.push(("method", Value::from(method)));
+    if g.chance(1, 6) && (method == "wcsph" || g.bad()) {
+        solver.push(("boundary_pressure", f(g.num(1.0))));
+    }
     if g.chance(1, 4) && (method == "wcsph" || g.bad()) {
         solver.push(("density", Value::from(g.or_bad("continuity", &["sum", "summation"]))));
         if g.chance(1, 2) {
