@@ -68,10 +68,12 @@ fn hydrostatic(method: Method) {
     // spacings) above the floor, where the window reaches past the wall's edge and only
     // the part on the wall counts: 4 %, since a window of one spacing holds a few
     // samples and keeps more of their noise than the 4 cm disc (measured 3.2 % against
-    // 2.8 % under WCSPH). The side wall gets 6 %: along it both this sensor and the
+    // 2.8 % under WCSPH with the mirrored boundary of before; 0.57 % against 0.24 % with
+    // the conservative one). The side wall gets 6 %: along it both this sensor and the
     // fluid's own extrapolated pressure read 2-6 % above rho0 g (H - z) (measured at
     // 7.5 to 40 mm up: the settled surface stands a little above the block's top, while
-    // the floor carries the column's weight); here 3.9 % (WCSPH) and 5.2 % (DFSPH).
+    // the floor carries the column's weight); here 0.12 % (WCSPH; 3.9 % with the mirrored
+    // boundary) and 5.2 % (DFSPH).
     // Closer to the floor the samples carry less than their share of the corner's load
     // and the sensor reads low (README, "Loads").
     near("floor sensor", probe(&series, "floor_sensor"), expect_floor, 0.04);
