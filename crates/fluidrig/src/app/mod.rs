@@ -76,12 +76,25 @@ pub fn frame_due(t: f64, next: f64, rate: f64) -> bool {
     t >= next - 1e-6 / rate
 }
 
-/// The physics thread's state.
+/// If `period` of wall time has passed since the window (its start's wall clock and
+/// simulated time) began, the simulated and wall seconds over it, and the window starts
+/// again now, at simulated time `t`.
+fn window_passed(window: &mut (Instant, f64), t: f64, period: Duration) -> Option<(f64, f64)> {
+    let wall = window.0.elapsed();
+    if wall < period {
+        return None;
+    }
+    let sim = t - window.1;
+    *window = (Instant::now(), t);
+    Some((sim, wall.as_secs_f64()))
+}
+
 /// How often `fluidrig run` logs its real-time factor while playing.
 pub const RTF_LOG_PERIOD: Duration = Duration::from_secs(5);
 /// How often it offers it on the `real_time_factor` topic.
 pub const RTF_TOPIC_PERIOD: Duration = Duration::from_secs(1);
 
+/// The physics thread's state.
 pub struct Physics {
     pub(crate) sim: Simulation,
     /// The scene as loaded (resets rebuild from it).
@@ -203,34 +216,25 @@ impl Physics {
     }
 
     /// Every [`RTF_TOPIC_PERIOD`] of wall time spent playing, offers the real-time
-    /// factor reached over it to the topic; every [`RTF_LOG_PERIOD`], logs it: simulated over wall seconds (at most the pacing target
-    /// `real_time_factor` when that is set; 0 runs unpaced).
+    /// factor reached over it (simulated over wall seconds; at most the pacing target
+    /// `real_time_factor` when that is set, 0 runs unpaced) to the topic; every
+    /// [`RTF_LOG_PERIOD`], logs it.
     fn log_real_time_factor(&mut self) {
-        let (wall0, t0) = self.rtf_topic_window;
-        let wall = wall0.elapsed();
-        if wall >= RTF_TOPIC_PERIOD {
+        let t = self.sim.t;
+        if let Some((sim, wall)) = window_passed(&mut self.rtf_topic_window, t, RTF_TOPIC_PERIOD) {
             if let Some(tx) = &self.rtf {
-                let _ = tx.try_send((self.sim.t - t0) / wall.as_secs_f64());
+                let _ = tx.try_send(sim / wall);
             }
-            self.rtf_topic_window = (Instant::now(), self.sim.t);
         }
-        let (wall0, t0) = self.rtf_window;
-        let wall = wall0.elapsed();
-        if wall < RTF_LOG_PERIOD {
-            return;
-        }
-        let rtf = (self.sim.t - t0) / wall.as_secs_f64();
+        let Some((sim, wall)) = window_passed(&mut self.rtf_window, t, RTF_LOG_PERIOD) else { return };
         let target = match self.config.real_time_factor {
             r if r > 0.0 => format!("paced to {r}"),
             _ => "unpaced".to_string(),
         };
         crate::info!(
-            "real-time factor {rtf:.2} ({target}): {:.2} s simulated in {:.1} s, t = {:.2} s",
-            self.sim.t - t0,
-            wall.as_secs_f64(),
-            self.sim.t
+            "real-time factor {:.2} ({target}): {sim:.2} s simulated in {wall:.1} s, t = {t:.2} s",
+            sim / wall
         );
-        self.rtf_window = (Instant::now(), self.sim.t);
     }
 
     /// The next frame is due now (after a reset of time or a new publish rate).
