@@ -108,8 +108,5 @@ pub fn buoyancy(out: &Path, radii: &[f64], densities: &[f64], boundary_pressure:
             }
         }
     }
-    std::fs::write(out.join("buoyancy.md"), &md).context("writing buoyancy.md")?;
-    std::fs::write(out.join("buoyancy.json"), serde_json::to_string_pretty(&rows)?).context("writing buoyancy.json")?;
-    println!("{md}");
-    Ok(())
+    super::write_table(out, "buoyancy", &md, &rows)
 }

@@ -364,10 +364,7 @@ pub fn loads(out: &Path, radii: &[f64], duration_factor: f64) -> anyhow::Result<
             rows.push(row);
         }
     }
-    std::fs::write(out.join("loads.md"), &md).context("writing loads.md")?;
-    std::fs::write(out.join("loads.json"), serde_json::to_string_pretty(&rows)?).context("writing loads.json")?;
-    println!("{md}");
-    Ok(())
+    super::write_table(out, "loads", &md, &rows)
 }
 
 fn max_below(b: &Band, t_max: f64) -> f64 {

@@ -73,6 +73,16 @@ pub struct SpeedRow {
 /// (no acoustic limit) at three times its numbers, with steps of at most 1 ms; `cargo
 /// bench --bench salva_side_by_side` runs this scene with it ("CFL x3, no acoustic")
 /// and measures it stable and accurate. For `bench speed` only the state reached matters.
+/// Writes a benchmark's table `md` to `NAME.md` and its `rows` to `NAME.json` under
+/// `out`, and prints the table.
+pub(crate) fn write_table<T: Serialize + ?Sized>(out: &Path, name: &str, md: &str, rows: &T) -> anyhow::Result<()> {
+    std::fs::write(out.join(format!("{name}.md")), md).with_context(|| format!("writing {name}.md"))?;
+    std::fs::write(out.join(format!("{name}.json")), serde_json::to_string_pretty(rows)?)
+        .with_context(|| format!("writing {name}.json"))?;
+    println!("{md}");
+    Ok(())
+}
+
 pub fn fast_cfl() -> fluidrig_sph::time::Cfl {
     fluidrig_sph::time::Cfl {
         lambda_v: 0.3,
