@@ -28,11 +28,8 @@ fn hydrostatic(method: Method) {
     let depth = block.max[2] - block.min[2];
     let expect_floor = rho0 * g * depth;
 
-    // "After settling": the last 0.1 s of the run (the scene settles 0.6 s before t = 0).
     let t_end = sim.t;
-    let window = |s: &fluidrig_sim::probes::ProbeSeries| -> Vec<usize> {
-        (0..s.t.len()).filter(|&i| s.t[i] >= t_end - 0.1 - 1e-9).collect()
-    };
+    let window = |s: &fluidrig_sim::probes::ProbeSeries| last_tenth(s, t_end);
 
     // The floor's load per area under a 4 cm disc at its centre (`wall_pressure`), and
     // the pressure extrapolated to the floor from the particles (`pressure`).
@@ -137,19 +134,29 @@ fn hydrostatic(method: Method) {
     assert!((last - depth).abs() <= scene.solver.spacing(), "water height {last} vs {depth}");
 }
 
-/// A wall disc must lie on one wall of the tank and fit on it; the open top is no wall.
-#[test]
-fn a_wall_pressure_disc_is_refused_off_the_walls() {
+/// "After settling": the samples of `s` in the last 0.1 s of a run ending at `t_end`
+/// (the scene settles 0.6 s before t = 0).
+fn last_tenth(s: &fluidrig_sim::probes::ProbeSeries, t_end: f64) -> Vec<usize> {
+    (0..s.t.len()).filter(|&i| s.t[i] >= t_end - 0.1 - 1e-9).collect()
+}
+
+/// `hydrostatic.yaml` with `bodies` (YAML, or empty) before its probes, which become
+/// the one probe `{ kind: KIND, FIELDS }` of `probe`.
+fn with_one_probe(bodies: &str, probe: &str) -> Result<fluidrig_sim::scene::Scene, fluidrig_sim::scene::SceneError> {
     let text = std::fs::read_to_string(common::repo_path("config/scenes/hydrostatic.yaml")).expect("read");
     let (head, _) = text.split_once("probes:").expect("a probes block");
     let (_, tail) = text.split_once("# The lattice start").expect("the settle block after the probes");
-    let with = |probe: &str| {
-        fluidrig_sim::scene::Scene::from_yaml(
-            &format!("{head}probes:\n  - {{ kind: wall_pressure, {probe} }}\n# The lattice start{tail}"),
-            "s.yaml",
-            "s",
-        )
-    };
+    fluidrig_sim::scene::Scene::from_yaml(
+        &format!("{head}{bodies}probes:\n  - {{ {probe} }}\n# The lattice start{tail}"),
+        "s.yaml",
+        "s",
+    )
+}
+
+/// A wall disc must lie on one wall of the tank and fit on it; the open top is no wall.
+#[test]
+fn a_wall_pressure_disc_is_refused_off_the_walls() {
+    let with = |probe: &str| with_one_probe("", &format!("kind: wall_pressure, {probe}"));
     let ok = with("point_m: [0.0, 0.025, 0.05], diameter_m: 0.04").expect("on the x = 0 wall");
     let fluidrig_sim::scene::ProbeKind::WallPressure { axis, sign, radius, .. } = ok.probes[0].kind else {
         panic!("a wall disc")
@@ -174,18 +181,9 @@ fn a_wall_pressure_disc_is_refused_off_the_walls() {
 /// steps, and its diffusion is read only with it.
 #[test]
 fn pressure_sensors_and_continuity_density_are_checked() {
-    let text = std::fs::read_to_string(common::repo_path("config/scenes/hydrostatic.yaml")).expect("read");
-    let (head, _) = text.split_once("probes:").expect("a probes block");
-    let (_, tail) = text.split_once("# The lattice start").expect("the settle block after the probes");
     let body = "bodies:\n  - { name: cube, shape: { type: box, size_m: [0.02, 0.02, 0.02] }, density_kg_m3: 500.0, \
                 position_m: [0.05, 0.025, 0.12] }\n";
-    let with = |probe: &str| {
-        fluidrig_sim::scene::Scene::from_yaml(
-            &format!("{head}{body}probes:\n  - {{ kind: pressure_sensor, {probe} }}\n# The lattice start{tail}"),
-            "s.yaml",
-            "s",
-        )
-    };
+    let with = |probe: &str| with_one_probe(body, &format!("kind: pressure_sensor, {probe}"));
     let ok = with("point_m: [0.1, 0.025, 0.05], diameter_m: 0.004").expect("on the x = 0.1 wall");
     let fluidrig_sim::scene::ProbeKind::PressureSensor { normal, radius, ref body, .. } = ok.probes[0].kind else {
         panic!("a sensor")
@@ -224,6 +222,7 @@ fn pressure_sensors_and_continuity_density_are_checked() {
         assert_eq!(err.field, field, "{probe}: {err}");
         assert!(err.message.contains(says), "{probe}: {err}");
     }
+    let text = std::fs::read_to_string(common::repo_path("config/scenes/hydrostatic.yaml")).expect("read");
     let solver = |extra: &str, stepping: &str| {
         let t = text.replace("  boundary_adhesion: 0.0\n", &format!("  boundary_adhesion: 0.0\n{extra}"));
         let t = t.replace("  mode: global_cfl\n", &format!("  mode: {stepping}\n"));
@@ -260,7 +259,7 @@ fn pressure_sensors_and_continuity_density_are_checked() {
 /// its solves' residual).
 #[test]
 fn frictionless_walls_keep_still_water_still() {
-    frictionless(Method::Wcsph, "", 0.02);
+    frictionless(Method::Wcsph, 0.02);
 }
 
 /// DFSPH (whose boundary pressure is 1 already): its solves stop at a mean density
@@ -269,13 +268,13 @@ fn frictionless_walls_keep_still_water_still() {
 /// bound 0.03 m/s, over the issue's 0.02.
 #[test]
 fn frictionless_walls_keep_still_water_still_dfsph() {
-    frictionless(Method::dfsph(), "", 0.03);
+    frictionless(Method::dfsph(), 0.03);
 }
 
-fn frictionless(method: Method, extra: &str, v_bound: f64) {
+fn frictionless(method: Method, v_bound: f64) {
     let text = std::fs::read_to_string(common::repo_path("config/scenes/hydrostatic.yaml")).expect("scene");
     let friction = text.lines().find(|l| l.trim_start().starts_with("boundary_friction:")).expect("friction line");
-    let text = text.replace(friction, format!("  boundary_friction: 0.0\n{extra}").trim_end());
+    let text = text.replace(friction, "  boundary_friction: 0.0");
     let scene = fluidrig_sim::scene::Scene::from_yaml(&text, "hydrostatic.yaml", "hydrostatic")
         .expect("valid")
         .with_method(method);
@@ -287,8 +286,7 @@ fn frictionless(method: Method, extra: &str, v_bound: f64) {
     let expect = scene.solver.rest_density * 9.81 * (block.max[2] - block.min[2]);
     let t_end = sim.t;
     let load = probe(&series, "floor_load");
-    let window: Vec<f64> =
-        scalars(load).iter().enumerate().filter(|&(i, _)| load.t[i] >= t_end - 0.1 - 1e-9).map(|(_, &p)| p).collect();
+    let window: Vec<f64> = last_tenth(load, t_end).into_iter().map(|i| scalars(load)[i]).collect();
     assert!(window.len() >= 5, "enough floor samples");
     let mut worst_p = 0.0f64;
     for &p in &window {
@@ -304,7 +302,8 @@ fn frictionless(method: Method, extra: &str, v_bound: f64) {
     let stats = probe(&series, "stats");
     let ProbeValues::Stats(st) = &stats.value else { panic!("stats probe") };
     let mut worst_v = 0.0f64;
-    for (i, s) in st.iter().enumerate().filter(|&(i, _)| stats.t[i] >= t_end - 0.1 - 1e-9) {
+    for i in last_tenth(stats, t_end) {
+        let s = &st[i];
         worst_v = worst_v.max(s.max_speed_m_s);
         assert!(
             s.max_speed_m_s <= v_bound,
