@@ -30,6 +30,8 @@ pub const T_FIRST_PEAK: f64 = 3.5;
 /// that detrends it (s).
 pub const NOISE_WINDOW: (f64, f64) = (4.0, 7.0);
 pub const NOISE_DETREND_S: f64 = 0.05;
+/// Where the convergence table reads the front's early travel (where it lags most).
+pub const T_EARLY: f64 = 0.5;
 
 /// Rows of an experiment's CSV: '#' lines are comments, the first other line the header.
 pub fn read_rows(text: &str) -> anyhow::Result<Vec<Vec<f64>>> {
@@ -162,32 +164,60 @@ fn noise(t: &[f64], p: &[f64], scale: f64) -> f64 {
     }
 }
 
-/// Relative RMS error of the surge front's travel X = (x - L) / H against the
-/// experiment's (T, X) rows over T >= 0.5 and until the front nears the far wall
-/// (X < 0.98 of the travel there); the number of points.
-pub fn front_error(
-    t: &[f64],
-    x: &[f64],
-    rows: &[Vec<f64>],
-    column: f64,
-    height: f64,
-    travel: f64,
-    g: f64,
-) -> (f64, usize) {
-    let scale = (g / height).sqrt();
-    let tt: Vec<f64> = t.iter().map(|t| t * scale).collect();
-    let xx: Vec<f64> = x.iter().map(|x| (x - column) / height).collect();
-    let (mut sq, mut n) = (0.0, 0usize);
-    for r in rows {
-        let (te, xe) = (r[0], r[1]);
-        if te < 0.5 || xe >= 0.98 * travel / height {
-            continue;
-        }
-        let Some(xs) = interpolate(&tt, &xx, te) else { continue };
-        sq += ((xs - xe) / xe).powi(2);
-        n += 1;
+/// A simulated surge front in the experiment's units: travel X = (x - L) / H against
+/// T = t sqrt(g / H).
+pub struct Front {
+    t: Vec<f64>,
+    x: Vec<f64>,
+}
+
+/// The time shifts [`Front::best_shift`] tries: T from -0.5 to 0.5 by 0.01.
+const SHIFTS: std::ops::RangeInclusive<i32> = -50..=50;
+
+impl Front {
+    /// The front probe's (t, x) series of a column of width `column` and height `height`.
+    pub fn new(t: &[f64], x: &[f64], column: f64, height: f64, g: f64) -> Self {
+        let scale = (g / height).sqrt();
+        Front { t: t.iter().map(|t| t * scale).collect(), x: x.iter().map(|x| (x - column) / height).collect() }
     }
-    ((sq / n.max(1) as f64).sqrt(), n)
+
+    /// X at `t` (T), where the series covers it.
+    pub fn at(&self, t: f64) -> Option<f64> {
+        interpolate(&self.t, &self.x, t)
+    }
+
+    /// Relative RMS error of X against the experiment's (T, X) rows over T >= 0.5 and
+    /// until the front nears the far wall (X < 0.98 `travel`, the wall's X), the
+    /// simulation read at T + `shift`; the number of points.
+    pub fn error(&self, rows: &[Vec<f64>], travel: f64, shift: f64) -> (f64, usize) {
+        let (mut sq, mut n) = (0.0, 0usize);
+        for r in rows {
+            let (te, xe) = (r[0], r[1]);
+            if te < 0.5 || xe >= 0.98 * travel {
+                continue;
+            }
+            let Some(xs) = self.at(te + shift) else { continue };
+            sq += ((xs - xe) / xe).powi(2);
+            n += 1;
+        }
+        ((sq / n.max(1) as f64).sqrt(), n)
+    }
+
+    /// The shift (T) of the simulation's clock that best fits the experiment, and the
+    /// RMS error there: if the front's error is a late start, not a slow flow, a shift
+    /// removes most of it. Only shifts that keep 80 % of the unshifted points count.
+    pub fn best_shift(&self, rows: &[Vec<f64>], travel: f64) -> (f64, f64) {
+        let (rms0, n0) = self.error(rows, travel, 0.0);
+        let mut best = (0.0, rms0);
+        for k in SHIFTS {
+            let shift = 0.01 * k as f64;
+            let (rms, n) = self.error(rows, travel, shift);
+            if 5 * n >= 4 * n0 && rms < best.1 {
+                best = (shift, rms);
+            }
+        }
+        best
+    }
 }
 
 /// One run of the Lobovsky dam break against the experiment.
@@ -202,6 +232,12 @@ pub struct LoadsRow {
     pub s3: SensorFit,
     pub front_rms: f64,
     pub front_points: usize,
+    /// The simulated front's travel X at T = [`T_EARLY`] (X = (x - column) / H, T = t sqrt(g / H)).
+    pub front_early: f64,
+    /// [`Front::best_shift`]: the clock shift (T) that best fits the experiment's front,
+    /// and the front's RMS error with it.
+    pub front_shift: f64,
+    pub front_shifted_rms: f64,
 }
 
 /// The experiment's data, read from the repository at `root`.
@@ -246,7 +282,9 @@ pub fn compare(sim: &Simulation, data: &Lobovsky, option: &str, wall_s: f64) -> 
     let (t1, p1) = scalar(&series, "S1")?;
     let (t3, p3) = scalar(&series, "S3")?;
     let (tf, xf) = scalar(&series, "front")?;
-    let (front_rms, front_points) = front_error(tf, xf, &data.front, column, height, travel, g);
+    let front = Front::new(tf, xf, column, height, g);
+    let (front_rms, front_points) = front.error(&data.front, travel / height, 0.0);
+    let (front_shift, front_shifted_rms) = front.best_shift(&data.front, travel / height);
     Ok(LoadsRow {
         option: option.to_string(),
         particle_radius_m: sc.solver.particle_radius,
@@ -257,6 +295,9 @@ pub fn compare(sim: &Simulation, data: &Lobovsky, option: &str, wall_s: f64) -> 
         s3: fit_sensor(t3, p3, &data.s3, height, rho0, g),
         front_rms,
         front_points,
+        front_early: front.at(T_EARLY).unwrap_or(f64::NAN),
+        front_shift,
+        front_shifted_rms,
     })
 }
 
@@ -364,7 +405,77 @@ pub fn loads(out: &Path, radii: &[f64], duration_factor: f64) -> anyhow::Result<
             rows.push(row);
         }
     }
+    if radii.len() > 1 {
+        md.push_str(&convergence(
+            &rows,
+            interpolate(
+                &data.front.iter().map(|r| r[0]).collect::<Vec<_>>(),
+                &data.front.iter().map(|r| r[1]).collect::<Vec<_>>(),
+                T_EARLY,
+            )
+            .unwrap_or(f64::NAN),
+        ));
+    }
     super::write_table(out, "loads", &md, &rows)
+}
+
+/// The observed order of convergence of an error between two particle sizes,
+/// ln(e_coarse / e_fine) / ln(r_coarse / r_fine); NaN where either error is 0 or not
+/// finite.
+pub fn observed_order(r_coarse: f64, e_coarse: f64, r_fine: f64, e_fine: f64) -> f64 {
+    let (a, b) = (e_coarse.abs(), e_fine.abs());
+    if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) || r_coarse <= r_fine {
+        return f64::NAN;
+    }
+    (a / b).ln() / (r_coarse / r_fine).ln()
+}
+
+/// The convergence table: per option, the front's RMS error, its early travel (against
+/// the experiment's `early` at T = 0.5) and S1's first-peak error at each radius, coarse
+/// to fine, each with the observed order from the next coarser radius.
+fn convergence(rows: &[LoadsRow], early: f64) -> String {
+    let mut md = format!(
+        "\n## Convergence\n\nObserved order p = ln(e_coarse / e_fine) / ln(r_coarse / r_fine) from the next coarser \
+         radius; the early front is the travel X at T = {T_EARLY} (experiment {early:.3}), its error X - {early:.3}; the best shift is the clock shift of the simulation (read at T + shift) that fits the \
+         experiment's front best, and the RMS error left with it: a late start is removed by a shift, a slow flow is not.\n\n\
+         | option | radius mm | front RMS | p | early front X | error | p | S1 peak error | p | best shift T | RMS shifted |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    let mut options: Vec<&str> = Vec::new();
+    for r in rows {
+        if !options.contains(&r.option.as_str()) {
+            options.push(&r.option);
+        }
+    }
+    for option in options {
+        let mut mine: Vec<&LoadsRow> = rows.iter().filter(|r| r.option == option).collect();
+        mine.sort_by(|a, b| b.particle_radius_m.total_cmp(&a.particle_radius_m));
+        let order = |k: usize, e: &dyn Fn(&LoadsRow) -> f64| {
+            if k == 0 {
+                String::new()
+            } else {
+                let (c, f) = (mine[k - 1], mine[k]);
+                format!("{:.2}", observed_order(c.particle_radius_m, e(c), f.particle_radius_m, e(f)))
+            }
+        };
+        for (k, r) in mine.iter().enumerate() {
+            let _ = writeln!(
+                md,
+                "| {option} | {:.2} | {:.3} | {} | {:.3} | {:+.3} | {} | {:+.0} % | {} | {:+.2} | {:.3} |",
+                1e3 * r.particle_radius_m,
+                r.front_rms,
+                order(k, &|r| r.front_rms),
+                r.front_early,
+                r.front_early - early,
+                order(k, &|r| r.front_early - early),
+                100.0 * r.s1.peak_error(),
+                order(k, &|r| r.s1.peak_error()),
+                r.front_shift,
+                r.front_shifted_rms,
+            );
+        }
+    }
+    md
 }
 
 fn max_below(b: &Band, t_max: f64) -> f64 {
@@ -374,4 +485,37 @@ fn max_below(b: &Band, t_max: f64) -> f64 {
 fn mean_between(b: &Band, (lo, hi): (f64, f64)) -> f64 {
     let v: Vec<f64> = b.t.iter().zip(&b.median).filter(|(t, _)| (lo..=hi).contains(*t)).map(|(_, m)| *m).collect();
     v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{observed_order, Front};
+
+    #[test]
+    fn best_shift_finds_a_late_start() {
+        // X = T^2 / 2 in the experiment; the simulation starts 0.3 late and runs the
+        // same (a clock shift removes all of it), then the same run 10 % slower (a
+        // shift removes only part).
+        let rows: Vec<Vec<f64>> = (0..40).map(|k| 0.5 + 0.05 * k as f64).map(|t| vec![t, 0.5 * t * t]).collect();
+        let t: Vec<f64> = (0..400).map(|k| 0.01 * k as f64).collect();
+        let late: Vec<f64> = t.iter().map(|t| 0.5 * (t - 0.3f64).max(0.0).powi(2)).collect();
+        let front = Front::new(&t, &late, 0.0, 1.0, 1.0);
+        let (shift, rms) = front.best_shift(&rows, 100.0);
+        assert!((shift - 0.3).abs() < 0.011 && rms < 0.01, "shift {shift}, rms {rms}");
+        assert!(front.error(&rows, 100.0, 0.0).0 > 0.3);
+        let slow: Vec<f64> = t.iter().map(|t| 0.45 * t * t).collect();
+        let (_, rms) = Front::new(&t, &slow, 0.0, 1.0, 1.0).best_shift(&rows, 100.0);
+        assert!(rms > 0.02, "a 10 % slower flow keeps an error after any shift, got {rms}");
+    }
+
+    #[test]
+    fn observed_order_reads_the_rate_of_a_known_error() {
+        // e = C r^2 at r = 7.5 and 5 mm: order 2; a sign does not change it.
+        let e = |r: f64| 3.0 * r * r;
+        assert!((observed_order(7.5e-3, e(7.5e-3), 5e-3, -e(5e-3)) - 2.0).abs() < 1e-12);
+        // An error that grows when refined has a negative order; none without an error.
+        assert!(observed_order(7.5e-3, 0.1, 5e-3, 0.2) < 0.0);
+        assert!(observed_order(7.5e-3, 0.0, 5e-3, 0.2).is_nan());
+        assert!(observed_order(5e-3, 0.1, 7.5e-3, 0.2).is_nan());
+    }
 }
