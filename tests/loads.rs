@@ -53,8 +53,8 @@ fn lobovsky_dam_break_pressures_and_front() {
     for r in &rows {
         assert!(r.front_points >= 50, "{}: the front is compared at {} points", r.option, r.front_points);
         // The front: 14-18 % measured here. It starts late (0.23 H against 0.405 H at
-        // T = 0.5, whatever the wall friction; a clock shift of 0.12-0.15 takes the error
-        // to 4-5 %) and keeps that lag (README, "Loads"): bound 20 %.
+        // T = 0.5; 0.30 H without wall friction; a clock shift of 0.12-0.15 takes the
+        // error to 4-5 %) and keeps that lag (README, "Loads"): bound 20 %.
         assert!(r.front_rms <= 0.20, "{}: front RMS {:.3}", r.option, r.front_rms);
         // After the impact the water at the far wall is near rest: S3 (30 mm up, two
         // spacings, clear of the floor's corner) reads the depth there. Bound 30 % of the
