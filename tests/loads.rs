@@ -59,13 +59,22 @@ fn lobovsky_dam_break_pressures_and_front() {
         // After the impact the water at the far wall is near rest: S3 (30 mm up, two
         // spacings, clear of the floor's corner) reads the depth there. Bound 30 % of the
         // median's mean: the flow's lag above plus the band's own half-width (about 15 %
-        // of the median there). Measured -27 % (summation) and -25 % (DFSPH). Continuity
+        // of the median there). Measured -27 % (summation) and -25 % (DFSPH); the late
+        // slosh is chaotic: a jitter of 0.001 r in the initial lattice moved DFSPH's to
+        // -26, -26 and -29 % (seeds 1-3), and DFSPH's half-precision G to -30 % (-25 %
+        // with seed 2's jitter): DFSPH's bound is 35 %, the spread added. Continuity
         // density reads -36 % since WCSPH's boundary pressure is 1 (-15 to -25 % with the
         // mirrored one); the cause is not found (the density diffusion may smooth away
         // the near-wall density excess that the conservative boundary needs): bound 40 %
         // for it, which still fails a sensor or flow gone wrong.
         let late = r.s3.mean_late / r.s3.median_mean_late - 1.0;
-        let bound = if r.option.contains("continuity") { 0.40 } else { 0.30 };
+        let bound = if r.option.contains("continuity") {
+            0.40
+        } else if r.option.contains("dfsph") {
+            0.35
+        } else {
+            0.30
+        };
         assert!(
             late.abs() <= bound,
             "{}: S3's mean over T in [4, 7] is {:+.0} % off the median's",

@@ -29,13 +29,21 @@
 //!
 //! Positions do not change during the solves, so each step's pairs' G are computed once
 //! ([`Dfsph::prepare`]) and the iterations read them instead of evaluating the kernel:
-//! a velocity update gathers one value per pair, a rate pass three.
+//! a velocity update gathers one value per pair, a rate pass three. A fluid pair's G is
+//! kept as h G in half precision (11 significant bits; |h G| is at most about 0.64 at
+//! any h, far inside its range): at 100k particles the passes wait on memory, and 6
+//! bytes a pair instead of 12 is what they read less (10-22 % off a step at 94k
+//! particles, paired runs on 2 threads). The factor a_i and each particle's own share of
+//! its push (see [`Passes::push`]) are taken from the unrounded G, so that rounding only
+//! scales differences of pressure; rounding is odd (`util`'s tests check it), so a pair's
+//! two G stay opposite, and momentum drifts by 3.5e-6 of the total where it drifted by
+//! 3e-7 in f32 (`tests/bodies.rs` bounds it at 1e-4).
 
 use crate::boundary_akinci2012::{sum_body_forces, BoundaryParticles, STATIC};
 use crate::fluid::FluidParticles;
 use crate::kernel::CubicSpline;
 use crate::neighbours::{NeighbourLists, BLOCK};
-use crate::util::deterministic_sum;
+use crate::util::{deterministic_sum, from_half, to_half};
 use crate::Vec3;
 use rayon::prelude::*;
 
@@ -126,11 +134,22 @@ pub struct Solve {
     pub converged: bool,
 }
 
-/// G of one block's pairs, in the order of its lists, one array per axis.
+/// G of one block's pairs, in the order of its lists, one array per axis: of the fluid
+/// pairs h G in half precision ([`to_half`]; [`PAD`] zeros after the last, so that a
+/// list's last 8 lanes can be loaded whole), of the boundary pairs G.
 #[derive(Debug, Default, Clone)]
 struct BlockGrads {
-    fluid: [Vec<f32>; 3],
+    fluid: [Vec<u16>; 3],
     bnd: [Vec<f32>; 3],
+}
+
+/// Zeros after a block's fluid G.
+const PAD: usize = 8;
+
+thread_local! {
+    /// A block's fluid h G in f32 while [`Dfsph::prepare`] computes them, kept per
+    /// worker thread between blocks.
+    static SCRATCH: std::cell::Cell<[Vec<f32>; 3]> = const { std::cell::Cell::new([Vec::new(), Vec::new(), Vec::new()]) };
 }
 
 /// The solver's per-step arrays (the pressures kept between steps live with the
@@ -143,6 +162,9 @@ pub struct Dfsph {
     factor: Vec<f32>,
     /// sum_k G_ik of each particle.
     bnd_sum: Vec<Vec3>,
+    /// 2 sum_j G_ij + mirror sum_k G_ik of each particle (G unrounded): what k_i
+    /// multiplies in its push.
+    own_push: Vec<Vec3>,
     /// sum_k G_ik . v_k of each particle, at the start of a solve.
     bnd_flux: Vec<f32>,
     /// Whether each particle has a full neighbourhood.
@@ -166,6 +188,8 @@ pub struct SolveInputs<'a> {
     pub(crate) boundary: &'a BoundaryParticles,
     pub(crate) rho0: f32,
     pub(crate) mass: f32,
+    /// The kernel's support, which scales the kept G.
+    pub(crate) h: f32,
 }
 
 impl Dfsph {
@@ -182,6 +206,7 @@ impl Dfsph {
         self.grads.resize_with(lists.blocks.len(), BlockGrads::default);
         self.factor.resize(n, 0.0);
         self.bnd_sum.resize(n, Vec3::zeros());
+        self.own_push.resize(n, Vec3::zeros());
         self.full.resize(n, false);
         self.target.resize(n, 1.0);
         let own = w.mass / w.rho0 * kernel.w(0.0);
@@ -195,20 +220,25 @@ impl Dfsph {
             .zip(lists.blocks.par_iter())
             .zip(self.factor.par_chunks_mut(BLOCK))
             .zip(self.bnd_sum.par_chunks_mut(BLOCK))
+            .zip(self.own_push.par_chunks_mut(BLOCK))
             .zip(self.full.par_chunks_mut(BLOCK))
             .zip(self.target.par_chunks_mut(BLOCK))
             .enumerate()
             .with_max_len(1)
-            .for_each(|(b, (((((g, blk), factor), bnd_sum), full), target))| {
-                for axis in 0..3 {
-                    g.fluid[axis].resize(blk.fluid.len(), 0.0);
-                    g.bnd[axis].resize(blk.bnd.len(), 0.0);
+            .for_each(|(b, ((((((g, blk), factor), bnd_sum), own_push), full), target))| {
+                // The block's h G in f32 first, rounded to halves in one pass at the end.
+                let mut scratch = SCRATCH.with(|s| s.take());
+                for ((half, bnd), f32s) in g.fluid.iter_mut().zip(&mut g.bnd).zip(&mut scratch) {
+                    half.clear();
+                    half.resize(blk.fluid.len() + PAD, 0);
+                    bnd.resize(blk.bnd.len(), 0.0);
+                    f32s.resize(blk.fluid.len(), 0.0);
                 }
                 for l in 0..factor.len() {
                     let i = b * BLOCK + l;
                     let xi = x[i];
                     let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
-                    let (sum_f, sq) = fluid_grads(kernel, x, xi, &blk.fluid[s..e], vf, g, s, wide);
+                    let (sum_f, sq) = fluid_grads(kernel, x, xi, &blk.fluid[s..e], vf, &mut scratch, s);
                     let mut sum_b = Vec3::zeros();
                     let mut rho_b = own;
                     let (bs, be) = (blk.bnd_off[l] as usize, blk.bnd_off[l + 1] as usize);
@@ -228,9 +258,14 @@ impl Dfsph {
                     let total = (sum_f + sum_b).dot(&(sum_f + sum_b * mirror)) + sq;
                     factor[l] = if total > 0.0 && total.is_finite() { 1.0 / total } else { 0.0 };
                     bnd_sum[l] = sum_b;
+                    own_push[l] = sum_f * 2.0 + sum_b * mirror;
                     target[l] = (rho_b / PACKED).max(1.0);
                     full[l] = (e - s) + (be - bs) >= FULL_NEIGHBOURHOOD;
                 }
+                for (f32s, half) in scratch.iter().zip(&mut g.fluid) {
+                    to_halves(f32s, half, wide);
+                }
+                SCRATCH.with(|s| s.set(scratch));
             });
     }
 
@@ -297,8 +332,14 @@ impl Dfsph {
         let lists = w.lists;
         let wide = lists.path.wide();
         bnd_flux(&mut self.bnd_flux, n, lists, &self.grads, &w.boundary.v);
-        let passes =
-            Passes { lists, grads: &self.grads, bnd_sum: &self.bnd_sum, mirror: self.params.boundary_pressure, wide };
+        let passes = Passes {
+            lists,
+            grads: &self.grads,
+            bnd_sum: &self.bnd_sum,
+            own_push: &self.own_push,
+            wide,
+            inv_h: 1.0 / w.h,
+        };
         let projected = self.params.projected;
         let omega = self.params.omega;
         let mut error = passes.source(&f.v, &self.bnd_flux, &mut self.src, &source, &self.sum_k, projected);
@@ -406,8 +447,8 @@ impl Dfsph {
     }
 }
 
-/// Particle i's fluid pairs' G into `g.fluid` from `slot` on; returns sum_j G_ij and
-/// sum_j |G_ij|^2.
+/// Particle i's fluid pairs' h G into `g` (one array per axis) from `slot` on; returns
+/// sum_j G_ij and sum_j |G_ij|^2.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn fluid_grads(
@@ -416,17 +457,16 @@ fn fluid_grads(
     xi: Vec3,
     list: &[u32],
     vf: f32,
-    g: &mut BlockGrads,
+    g: &mut [Vec<f32>; 3],
     slot: usize,
-    wide: bool,
 ) -> (Vec3, f32) {
-    let _ = wide;
+    let h = kernel.support();
     let (mut sum, mut sq) = (Vec3::zeros(), 0.0f32);
     for (s, &j) in (slot..).zip(list) {
         let d = xi - x[j as usize];
         let gj = kernel.grad(d, d.norm()) * vf;
         for axis in 0..3 {
-            g.fluid[axis][s] = gj[axis];
+            g[axis][s] = h * gj[axis];
         }
         sum += gj;
         sq += gj.norm_squared();
@@ -455,9 +495,11 @@ struct Passes<'a> {
     lists: &'a NeighbourLists,
     grads: &'a [BlockGrads],
     bnd_sum: &'a [Vec3],
-    /// The boundary's share of a particle's pressure.
-    mirror: f32,
+    /// 2 sum_j G_ij + mirror sum_k G_ik per particle (the push's share of k_i).
+    own_push: &'a [Vec3],
     wide: bool,
+    /// 1 / h: the kept G are h G.
+    inv_h: f32,
 }
 
 impl Passes<'_> {
@@ -477,12 +519,16 @@ impl Passes<'_> {
             });
     }
 
-    /// v_i -= dt (sum_j (k_i + k_j) G_ij + k_i sum_k G_ik) for every particle.
+    /// v_i -= dt (sum_j (k_i + k_j) G_ij + mirror k_i sum_k G_ik) for every particle,
+    /// as k_i (2 sum_j G_ij + mirror sum_k G_ik) + sum_j (k_j - k_i) G_ij: in deep water
+    /// the k are large and nearly equal and sum_j G_ij nearly 0, so summing the first
+    /// form over rounded G would leave k times the rounding of a whole neighbourhood
+    /// (the settled floor load moved 4 %); here the rounding only scales differences.
     fn push(&self, v: &mut [Vec3], k: &[f32], dt: f32) {
         let wide = self.wide;
         self.per_particle(v, |i, list, g, slot, vi| {
-            let sum = push_sum(k, i, list, g, slot, wide);
-            *vi -= (sum + self.bnd_sum[i] * (self.mirror * k[i])) * dt;
+            let sum = push_sum(k, i, list, g, slot, wide) * self.inv_h;
+            *vi -= (sum + self.own_push[i] * k[i]) * dt;
         });
     }
 
@@ -501,7 +547,7 @@ impl Passes<'_> {
     ) -> f64 {
         let wide = self.wide;
         self.per_particle(src, |i, list, g, slot, out| {
-            let d = rate_sum(v, i, list, g, slot, wide) + v[i].dot(&self.bnd_sum[i]) - flux[i];
+            let d = rate_sum(v, i, list, g, slot, wide) * self.inv_h + v[i].dot(&self.bnd_sum[i]) - flux[i];
             *out = source(d, i);
         });
         let n = src.len();
@@ -517,7 +563,7 @@ impl Passes<'_> {
     }
 }
 
-/// sum_j (k_i + k_j) G_ij over particle i's fluid pairs (their G from `slot` on).
+/// sum_j (k_j - k_i) h G_ij over particle i's fluid pairs (their h G from `slot` on).
 #[inline(always)]
 fn push_sum(k: &[f32], i: usize, list: &[u32], g: &BlockGrads, slot: usize, wide: bool) -> Vec3 {
     #[cfg(target_arch = "x86_64")]
@@ -530,13 +576,13 @@ fn push_sum(k: &[f32], i: usize, list: &[u32], g: &BlockGrads, slot: usize, wide
     let ki = k[i];
     let mut sum = Vec3::zeros();
     for (s, &j) in (slot..).zip(list) {
-        let c = ki + k[j as usize];
-        sum += Vec3::new(g.fluid[0][s], g.fluid[1][s], g.fluid[2][s]) * c;
+        let c = k[j as usize] - ki;
+        sum += half3(g, s) * c;
     }
     sum
 }
 
-/// sum_j G_ij . (v_i - v_j) over particle i's fluid pairs.
+/// sum_j h G_ij . (v_i - v_j) over particle i's fluid pairs.
 #[inline(always)]
 fn rate_sum(v: &[Vec3], i: usize, list: &[u32], g: &BlockGrads, slot: usize, wide: bool) -> f32 {
     #[cfg(target_arch = "x86_64")]
@@ -549,9 +595,30 @@ fn rate_sum(v: &[Vec3], i: usize, list: &[u32], g: &BlockGrads, slot: usize, wid
     let mut d = 0.0;
     for (s, &j) in (slot..).zip(list) {
         let dv = vi - v[j as usize];
-        d += g.fluid[0][s] * dv.x + g.fluid[1][s] * dv.y + g.fluid[2][s] * dv.z;
+        let g = half3(g, s);
+        d += g.x * dv.x + g.y * dv.y + g.z * dv.z;
     }
     d
+}
+
+/// `dst[i] = to_half(src[i])` (by F16C on the wide path: the same bits, `util`'s tests
+/// compare them).
+fn to_halves(src: &[f32], dst: &mut [u16], wide: bool) {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is true only with F16C (`SimdPath::wide`).
+        return unsafe { avx2::to_halves(src, dst) };
+    }
+    let _ = wide;
+    for (d, &x) in dst.iter_mut().zip(src) {
+        *d = to_half(x);
+    }
+}
+
+/// The kept h G of pair `s`.
+#[inline(always)]
+fn half3(g: &BlockGrads, s: usize) -> Vec3 {
+    Vec3::new(from_half(g.fluid[0][s]), from_half(g.fluid[1][s]), from_half(g.fluid[2][s]))
 }
 
 /// The iteration passes 8 pairs at a time: G loaded from its arrays (masked at a list's
@@ -583,21 +650,39 @@ mod avx2 {
         }
     }
 
-    /// G of pairs `at..at + 8` of the slice, masked.
+    /// h G of pairs `slot..slot + 8`, zero in the lanes off `mask` (the block's
+    /// [`super::PAD`] makes the 8 loads safe at its last list's end).
     #[inline(always)]
     unsafe fn grads(g: &BlockGrads, slot: usize, mask: __m256i) -> (__m256, __m256, __m256) {
-        (
-            _mm256_maskload_ps(g.fluid[0].as_ptr().add(slot), mask),
-            _mm256_maskload_ps(g.fluid[1].as_ptr().add(slot), mask),
-            _mm256_maskload_ps(g.fluid[2].as_ptr().add(slot), mask),
-        )
+        let m = _mm256_castsi256_ps(mask);
+        let axis =
+            |a: &Vec<u16>| _mm256_and_ps(_mm256_cvtph_ps(_mm_loadu_si128(a.as_ptr().add(slot) as *const __m128i)), m);
+        (axis(&g.fluid[0]), axis(&g.fluid[1]), axis(&g.fluid[2]))
+    }
+
+    /// [`super::to_halves`] by F16C, 8 at a time.
+    ///
+    /// # Safety
+    /// The CPU must have F16C.
+    #[target_feature(enable = "avx,f16c")]
+    pub(super) unsafe fn to_halves(src: &[f32], dst: &mut [u16]) {
+        let n = src.len().min(dst.len());
+        let mut at = 0;
+        while at + 8 <= n {
+            let h = _mm256_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(_mm256_loadu_ps(src.as_ptr().add(at)));
+            _mm_storeu_si128(dst.as_mut_ptr().add(at) as *mut __m128i, h);
+            at += 8;
+        }
+        for i in at..n {
+            dst[i] = super::to_half(src[i]);
+        }
     }
 
     /// [`super::push_sum`] in lanes.
     ///
     /// # Safety
     /// The CPU must have AVX2; `list` indexes `k`, and its G lie at `slot..slot + list.len()`.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     pub(super) unsafe fn push_sum(k: &[f32], i: usize, list: &[u32], g: &BlockGrads, slot: usize) -> Vec3 {
         let ki = _mm256_set1_ps(k[i]);
         let zero = _mm256_setzero_ps();
@@ -606,7 +691,7 @@ mod avx2 {
         while at < list.len() {
             let (idx, mask) = indices(list, at, i);
             let (gx, gy, gz) = grads(g, slot + at, mask);
-            let c = _mm256_add_ps(ki, _mm256_i32gather_ps::<4>(k.as_ptr(), idx));
+            let c = _mm256_sub_ps(_mm256_i32gather_ps::<4>(k.as_ptr(), idx), ki);
             sx = _mm256_add_ps(sx, _mm256_mul_ps(gx, c));
             sy = _mm256_add_ps(sy, _mm256_mul_ps(gy, c));
             sz = _mm256_add_ps(sz, _mm256_mul_ps(gz, c));
@@ -619,7 +704,7 @@ mod avx2 {
     ///
     /// # Safety
     /// As [`push_sum`], with `list` indexing `v`.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     pub(super) unsafe fn rate_sum(v: &[Vec3], i: usize, list: &[u32], g: &BlockGrads, slot: usize) -> f32 {
         let vi = v[i];
         let vs = v.as_ptr() as *const f32;

@@ -195,11 +195,12 @@ impl Inputs<'_> {
     }
 }
 
-/// Whether this CPU runs the 8-wide path.
+/// Whether this CPU runs the 8-wide path: AVX2, and F16C for DFSPH's half-precision
+/// loads (every AVX2 CPU has it; checked all the same).
 fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("f16c")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {

@@ -77,3 +77,105 @@ pub fn deterministic_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
         .collect();
     parts.iter().sum()
 }
+
+/// IEEE 754 half precision (binary16) bits of `x`, rounded to nearest, ties to even
+/// (F16C's `vcvtps2ph` with its default rounding): what DFSPH keeps of each pair's
+/// kernel gradient.
+pub fn to_half(x: f32) -> u16 {
+    let b = x.to_bits();
+    let sign = ((b >> 16) & 0x8000) as u16;
+    let exp = ((b >> 23) & 0xff) as i32;
+    let man = b & 0x7f_ffff;
+    if exp == 0xff {
+        return sign | 0x7c00 | if man != 0 { 0x200 } else { 0 };
+    }
+    let e = exp - 127 + 15;
+    if e >= 0x1f {
+        return sign | 0x7c00;
+    }
+    // Keep `keep` = 24 - shift bits of the 24-bit significand, rounding the rest.
+    let (m, shift, base) = if e <= 0 {
+        if e < -10 {
+            return sign;
+        }
+        (man | 0x80_0000, (14 - e) as u32, 0u32)
+    } else {
+        (man, 13, (e as u32) << 10)
+    };
+    let kept = m >> shift;
+    let rest = m & ((1 << shift) - 1);
+    let halfway = 1 << (shift - 1);
+    let up = rest > halfway || (rest == halfway && kept & 1 == 1);
+    // A carry out of the significand rightly moves into the exponent.
+    sign | (base + kept + up as u32) as u16
+}
+
+/// The f32 of half precision bits (exact).
+pub fn from_half(h: u16) -> f32 {
+    let sign = ((h & 0x8000) as u32) << 16;
+    let exp = ((h >> 10) & 0x1f) as u32;
+    let man = (h & 0x3ff) as u32;
+    let bits = match exp {
+        0 => (man as f32 * (1.0 / 16_777_216.0)).to_bits(),
+        0x1f => 0x7f80_0000 | (man << 13),
+        _ => ((exp + 112) << 23) | (man << 13),
+    };
+    f32::from_bits(sign | bits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halves_round_trip_and_round_to_nearest_even() {
+        for h in 0..=u16::MAX {
+            let x = from_half(h);
+            if x.is_nan() {
+                assert!(from_half(to_half(x)).is_nan());
+                continue;
+            }
+            assert_eq!(to_half(x), h, "{h:#06x} -> {x}");
+        }
+        // Odd: -x rounds to the negated half, so a pair's two G stay opposite.
+        let mut rng = SplitMix64::new(3);
+        for _ in 0..200_000 {
+            let x = f32::from_bits(rng.next_u64() as u32);
+            if !x.is_nan() {
+                assert_eq!(to_half(-x), to_half(x) ^ 0x8000, "{x:e}");
+            }
+        }
+        // Halfway between 1 and the next half (1 + 2^-10) goes to the even one, 1; just
+        // above it goes up; so do the subnormal and overflowing ends.
+        assert_eq!(to_half(1.0 + 2f32.powi(-11)), 0x3c00);
+        assert_eq!(to_half(1.0 + 2f32.powi(-11) + 2f32.powi(-20)), 0x3c01);
+        assert_eq!(to_half(3.0 * 2f32.powi(-25)), 0x0002);
+        assert_eq!(to_half(2f32.powi(-25)), 0x0000);
+        assert_eq!(to_half(70_000.0), 0x7c00);
+        assert_eq!(to_half(-65_504.0), 0xfbff);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn halves_match_f16c() {
+        if !std::arch::is_x86_feature_detected!("f16c") {
+            eprintln!("halves_match_f16c: not run, this CPU lacks F16C (DFSPH's scalar path serves it)");
+            return;
+        }
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..200_000 {
+            let x = f32::from_bits(rng.next_u64() as u32);
+            // SAFETY: the CPU has F16C (checked above).
+            let (h, back) = unsafe {
+                use std::arch::x86_64::*;
+                let h = _mm_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(_mm_set1_ps(x));
+                (_mm_extract_epi16::<0>(h) as u16, _mm_cvtss_f32(_mm_cvtph_ps(h)))
+            };
+            if x.is_nan() {
+                continue;
+            }
+            assert_eq!(to_half(x), h, "{x:e}");
+            assert_eq!(from_half(h).to_bits(), back.to_bits());
+        }
+    }
+}

@@ -458,5 +458,5 @@ impl FluidWorld {
 /// What DFSPH's passes read of a world (its fields, so that the solver may be borrowed
 /// mutably beside them).
 fn solve_inputs<'a>(lists: &'a NeighbourLists, boundary: &'a BoundaryParticles, p: &WcsphParams) -> SolveInputs<'a> {
-    SolveInputs { lists, boundary, rho0: p.rho0, mass: p.mass }
+    SolveInputs { lists, boundary, rho0: p.rho0, mass: p.mass, h: p.h }
 }
