@@ -238,7 +238,7 @@ impl Dfsph {
                     let i = b * BLOCK + l;
                     let xi = x[i];
                     let (s, e) = (blk.fluid_off[l] as usize, blk.fluid_off[l + 1] as usize);
-                    let (sum_f, sq) = fluid_grads(kernel, x, xi, &blk.fluid[s..e], vf, &mut scratch, s);
+                    let (sum_f, sq) = fluid_grads(kernel, x, xi, &blk.fluid[s..e], vf, w.h, &mut scratch, s);
                     let mut sum_b = Vec3::zeros();
                     let mut rho_b = own;
                     let (bs, be) = (blk.bnd_off[l] as usize, blk.bnd_off[l + 1] as usize);
@@ -447,8 +447,8 @@ impl Dfsph {
     }
 }
 
-/// Particle i's fluid pairs' h G into `g` (one array per axis) from `slot` on; returns
-/// sum_j G_ij and sum_j |G_ij|^2.
+/// Particle i's fluid pairs' h G into `g` (one array per axis) from `slot` on, `h` the
+/// support that [`Passes`] divides by again; returns sum_j G_ij and sum_j |G_ij|^2.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn fluid_grads(
@@ -457,10 +457,10 @@ fn fluid_grads(
     xi: Vec3,
     list: &[u32],
     vf: f32,
+    h: f32,
     g: &mut [Vec<f32>; 3],
     slot: usize,
 ) -> (Vec3, f32) {
-    let h = kernel.support();
     let (mut sum, mut sq) = (Vec3::zeros(), 0.0f32);
     for (s, &j) in (slot..).zip(list) {
         let d = xi - x[j as usize];

@@ -283,8 +283,9 @@ pub fn compare(sim: &Simulation, data: &Lobovsky, option: &str, wall_s: f64) -> 
     let (t3, p3) = scalar(&series, "S3")?;
     let (tf, xf) = scalar(&series, "front")?;
     let front = Front::new(tf, xf, column, height, g);
-    let (front_rms, front_points) = front.error(&data.front, travel / height, 0.0);
-    let (front_shift, front_shifted_rms) = front.best_shift(&data.front, travel / height);
+    let wall_x = travel / height;
+    let (front_rms, front_points) = front.error(&data.front, wall_x, 0.0);
+    let (front_shift, front_shifted_rms) = front.best_shift(&data.front, wall_x);
     Ok(LoadsRow {
         option: option.to_string(),
         particle_radius_m: sc.solver.particle_radius,
