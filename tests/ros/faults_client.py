@@ -5,7 +5,8 @@
         get_simulation_state every 0.25 s; writes what it saw to OUT.json (the disk-full
         test reads it: the node goes on publishing and answering after its recording
         stopped, and says so in get_simulation_state's error_message).
-    faults_client.py storm CLIENTS CALLS [--pid PID] [--minutes M] [--spawn-at X,Y,Z] [--cube S] [--out OUT.json]
+    faults_client.py storm CLIENTS CALLS [--pid PID] [--minutes M] [--spawn-at X,Y,Z] [--cube S] [--clean]
+                           [--out OUT.json]
         CLIENTS rclpy nodes, each in a process of its own, send CALLS mixed service calls in
         all (spawn and delete above the water, set and get state, get entities, step,
         reset, bad spawns: a NaN origin, a 1e7 m box, broken URDF, a step of 10^12), while
@@ -13,6 +14,8 @@
         answered with a code its service has, that the bad ones are refused with the
         standard's codes, and that every cloud holds the fluid the node started with.
         With --minutes M it repeats for M minutes and reports the node's RSS (--pid).
+        The clients end as killed processes do; with --clean as ROS processes should
+        (rclpy shut down).
         Prints `ok: ...` per check and `faults_client: all checks passed`.
 """
 
@@ -20,6 +23,7 @@ import argparse
 import json
 import os
 import random
+import signal
 import subprocess
 import sys
 import tempfile
@@ -194,8 +198,28 @@ def storm_client(a):
             mine.append(r.entity_name)
     with open(a.out, "w") as f:
         json.dump({"codes": codes, "wrong": wrong, "unanswered": unanswered, "warm_s": warm_s}, f)
-    # rclpy's shutdown was seen to spin forever here now and then; nothing is left to do.
-    os._exit(0)
+    leave(node, 0, a.clean)
+
+
+def leave(node, code, clean):
+    """Ends this client process with CODE: by default at once, as a killed process
+    would (the node waits out the participant's lease); with CLEAN as a well-behaved
+    ROS process, the node destroyed and rclpy shut down, so that Fast DDS announces the
+    participant's end. That teardown is not dependable: it was seen to spin for minutes
+    holding the GIL (in DomainParticipant::set_listener, under rcl_node_fini), so that
+    no Python timer could end it (SIGALRM's default action does, after 10 s: exit
+    status HUNG), and to crash (SIGSEGV), which is why it is not the default."""
+    if clean:
+        signal.signal(signal.SIGALRM, signal.SIG_DFL)
+        signal.alarm(10)
+        node.destroy_node()
+        rclpy.shutdown()
+    os._exit(code)
+
+
+# A client whose rclpy shutdown hung and SIGALRM ended, or that crashed in it (see
+# leave): it had done its work.
+HUNG, CRASHED = -signal.SIGALRM, -signal.SIGSEGV
 
 
 def churn(a):
@@ -215,7 +239,7 @@ def churn(a):
         clouds += len(got)
         wrong += [w for w in got if w != a.fluid]
     print(f"{joins} joins, {clouds} clouds seen, {len(wrong)} not of {a.fluid} points", flush=True)
-    os._exit(1 if wrong else 0)
+    leave(Node("storm_churn_end"), 1 if wrong else 0, a.clean)
 
 
 def storm(a):
@@ -232,7 +256,7 @@ def storm(a):
         time.sleep(0.05)
     check(bool(widths), "the cloud arrives")
     fluid = widths[-1]
-    rounds, rss, codes, wrong, unanswered, warm = 0, [], [], [], [], []
+    rounds, rss, codes, wrong, unanswered, warm, hung = 0, [], [], [], [], [], 0
     t_start = time.monotonic()
     end = t_start + 60 * (a.minutes or 0)
     tmp = tempfile.mkdtemp()
@@ -250,21 +274,29 @@ def storm(a):
         # A subscriber that joins and leaves the cloud over and over, and the clients:
         # each a process of its own.
         stop = os.path.join(tmp, f"stop{rounds}")
-        churn = subprocess.Popen([sys.executable, __file__, "churn", str(fluid), stop], stdout=subprocess.PIPE, text=True)
+        how = ["--clean"] if a.clean else []
+        churn = subprocess.Popen([sys.executable, __file__, "churn", str(fluid), stop] + how, stdout=subprocess.PIPE,
+                                 text=True) if not a.no_churn else None
         outs = [os.path.join(tmp, f"r{rounds}_c{k}.json") for k in range(a.clients)]
         t0 = time.monotonic()
         at = ",".join(map(str, a.spawn_at))
         procs = [subprocess.Popen([sys.executable, __file__, "storm-client", str(k + 100 * rounds), str(per), outs[k],
-                                   "--spawn-at", at, "--cube", str(a.cube)]) for k in range(a.clients)]
+                                   "--spawn-at", at, "--cube", str(a.cube)] + how) for k in range(a.clients)]
         rcs = [p.wait() for p in procs]
         open(stop, "w").close()
-        out, _ = churn.communicate(timeout=30)
+        out, _ = churn.communicate(timeout=30) if churn else ("none", None)
         rounds += 1
         node_rss = f"; node RSS {rss_kib(a.pid) / 1024:.1f} MiB" if a.pid else ""
         print(f"round {rounds}: {per * a.clients} calls from {a.clients} clients in {time.monotonic() - t0:.1f} s; "
               f"churn: {out.strip()}{node_rss}", flush=True)
-        check(rcs == [0] * a.clients, f"every client ran to its end: exit codes {rcs}")
-        check(churn.returncode == 0, "the joining and leaving subscriber saw the whole fluid every time")
+        # A clean teardown that hung or crashed came after the client's work (its results
+        # are read below); it is counted, and any other status fails.
+        teardown = (HUNG, CRASHED) if a.clean else ()
+        rc_churn = churn.returncode if churn else 0
+        hung += sum(rc in teardown for rc in rcs + [rc_churn])
+        check(all(rc == 0 or rc in teardown for rc in rcs), f"every client ran to its end: exit codes {rcs}")
+        check(rc_churn == 0 or (rc_churn in teardown and " 0 not of" in out),
+              "the joining and leaving subscriber saw the whole fluid every time")
         for o in outs:
             with open(o) as f:
                 r = json.load(f)
@@ -278,6 +310,8 @@ def storm(a):
     n = len(codes) + len(unanswered)
     check(n == rounds * per * a.clients, f"{n} calls made")
     check(not unanswered, f"every call answered ({len(unanswered)} not (service, kind, index): {unanswered[:5]})")
+    if a.clean:
+        print(f"{hung} client processes' rclpy shutdown hung (ended by SIGALRM after 10 s) or crashed", flush=True)
     slow_warm = [w for w in warm if w > 1.0]
     print(f"first answers: {len(slow_warm)} of {len(warm)} clients waited over 1 s for theirs (max {max(warm):.1f} s)",
           flush=True)
@@ -327,15 +361,20 @@ def main():
                     help="where spawns go, X,Y,Z (above the water: nothing makes way)")
     st.add_argument("--spawn-at", **spawn_at)
     st.add_argument("--cube", type=float, default=0.03, help="the spawned cubes' size, m")
+    clean = dict(action="store_true", help="clients end with rclpy.shutdown, not as if killed")
+    st.add_argument("--clean", **clean)
+    st.add_argument("--no-churn", action="store_true", help="no subscriber joining and leaving the cloud")
     c = sub.add_parser("churn")
     c.add_argument("fluid", type=int)
     c.add_argument("stop", help="stops when this file exists")
+    c.add_argument("--clean", **clean)
     sc = sub.add_parser("storm-client")
     sc.add_argument("k", type=int)
     sc.add_argument("calls", type=int)
     sc.add_argument("out")
     sc.add_argument("--spawn-at", **spawn_at)
     sc.add_argument("--cube", type=float, default=0.03)
+    sc.add_argument("--clean", **clean)
     a = p.parse_args()
     {"watch": watch, "storm": storm, "churn": churn, "storm-client": storm_client}[a.mode.replace("_", "-")](a)
 

@@ -4,7 +4,9 @@
 # still end it cleanly. Runs inside tests/ros/in_netns.sh.
 #   tests/ros/storm_test.sh FLUIDRIG VENV SCENE CLIENTS CALLS [MINUTES [SPAWN_AT [CUBE]]]
 # (SPAWN_AT X,Y,Z: where spawns go, above the scene's water; CUBE their size; the
-# defaults suit ros_test_tank.)
+# defaults suit ros_test_tank). STORM_FLAGS in the environment go to the storm client:
+# --clean (the clients shut rclpy down instead of ending as killed processes do),
+# --no-churn (no subscriber joining and leaving).
 set -euo pipefail
 BIN=$1 VENV=$2 SCENE=$3 CLIENTS=$4 CALLS=$5 MINUTES=${6:-} SPAWN_AT=${7:-} CUBE=${8:-}
 cd "$(dirname "$0")/../.."
@@ -22,7 +24,7 @@ N=$!
 # aborted).
 set -m
 "$PY" tests/ros/faults_client.py storm "$CLIENTS" "$CALLS" --pid "$N" ${MINUTES:+--minutes "$MINUTES"} \
-    ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} &
+    ${SPAWN_AT:+--spawn-at "$SPAWN_AT"} ${CUBE:+--cube "$CUBE"} ${STORM_FLAGS:-} &
 C=$!
 set +m
 trap 'kill -9 "$N" 2>/dev/null || true; kill -9 -- -"$C" 2>/dev/null || true' EXIT

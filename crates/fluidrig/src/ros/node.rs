@@ -197,6 +197,8 @@ pub fn run(
         }
     };
     let params_task = apply_parameters(&handle, param_rx, &world);
+    let peers = Peers::default();
+    let status_task = peers.follow(ctx.domain_participant());
     let why = futures::executor::block_on(async {
         futures::select! {
             _ = parameter_servers.serve(&node, &checker).fuse() => "parameter services closed".to_string(),
@@ -206,6 +208,7 @@ pub fn run(
             why = stop_rx.recv().fuse() => why.unwrap_or("stop").to_string(),
             _ = frames_task.fuse() => "the physics thread stopped".to_string(),
             _ = params_task.fuse() => "parameters closed".to_string(),
+            _ = status_task.fuse() => "DDS status closed".to_string(),
             _ = servers.serve(&services).fuse() => "services closed".to_string(),
         }
     });
@@ -221,7 +224,52 @@ pub fn run(
         physics.dropped.load(Ordering::Relaxed),
         clouds_sent.load(Ordering::Relaxed)
     );
+    crate::info!("{}", peers.summary());
     Ok(())
+}
+
+/// The DDS participant's status events, read as they come. ros2-client's spinner
+/// reads them for its graph; the node runs none ([`super::spin`]), and unread they
+/// fill RustDDS's 2,048-event channel (about 40 events for each rclpy process that
+/// joins and leaves), which then holds 1-2 MiB for good and refuses every later event.
+/// What is kept here is a count: remote participants seen, and those lost, by a
+/// dispose (the process left cleanly) or by its lease running out (it died or was
+/// cut off; RustDDS then keeps its endpoints' records for good, README "Hardening").
+#[derive(Default)]
+struct Peers {
+    discovered: AtomicU64,
+    disposed: AtomicU64,
+    timed_out: AtomicU64,
+}
+
+impl Peers {
+    async fn follow(&self, participant: ros2_client::dds::rustdds::DomainParticipant) {
+        use futures::StreamExt;
+        use ros2_client::dds::rustdds::StatusEvented;
+        use ros2_client::dds::rustdds::{DomainParticipantStatusEvent as Event, LostReason};
+        let listener = participant.status_listener();
+        let mut events = listener.as_async_status_stream();
+        while let Some(e) = events.next().await {
+            let count = match e {
+                Event::ParticipantDiscovered { .. } => &self.discovered,
+                Event::ParticipantLost { reason: LostReason::Disposed, .. } => &self.disposed,
+                Event::ParticipantLost { .. } => &self.timed_out,
+                _ => continue,
+            };
+            count.fetch_add(1, Ordering::Relaxed);
+        }
+        // The stream ends only with the participant; the node stops on its own causes.
+        std::future::pending::<()>().await
+    }
+
+    fn summary(&self) -> String {
+        format!(
+            "{} remote DDS participants seen, {} left with a dispose, {} by their lease running out",
+            self.discovered.load(Ordering::Relaxed),
+            self.disposed.load(Ordering::Relaxed),
+            self.timed_out.load(Ordering::Relaxed)
+        )
+    }
 }
 
 /// From now on the log goes to `/rosout` too, under the node's logger name (`ns.name`,
