@@ -208,7 +208,7 @@ def leave(node, code, clean):
     participant's end. That teardown is not dependable: it was seen to spin for minutes
     holding the GIL (in DomainParticipant::set_listener, under rcl_node_fini), so that
     no Python timer could end it (SIGALRM's default action does, after 10 s: exit
-    status HUNG), and to crash (SIGSEGV), which is why it is not the default."""
+    status HUNG), and to crash (SIGSEGV, CRASHED), which is why it is not the default."""
     if clean:
         signal.signal(signal.SIGALRM, signal.SIG_DFL)
         signal.alarm(10)
@@ -217,8 +217,8 @@ def leave(node, code, clean):
     os._exit(code)
 
 
-# A client whose rclpy shutdown hung and SIGALRM ended, or that crashed in it (see
-# leave): it had done its work.
+# A client ended by SIGALRM (its rclpy shutdown hung) or by SIGSEGV at its end (see
+# leave), after its work.
 HUNG, CRASHED = -signal.SIGALRM, -signal.SIGSEGV
 
 
@@ -289,9 +289,10 @@ def storm(a):
         node_rss = f"; node RSS {rss_kib(a.pid) / 1024:.1f} MiB" if a.pid else ""
         print(f"round {rounds}: {per * a.clients} calls from {a.clients} clients in {time.monotonic() - t0:.1f} s; "
               f"churn: {out.strip()}{node_rss}", flush=True)
-        # A clean teardown that hung or crashed came after the client's work (its results
-        # are read below); it is counted, and any other status fails.
-        teardown = (HUNG, CRASHED) if a.clean else ()
+        # A teardown that hung or crashed came after the client's work (its results are
+        # read below: a client that did not write them fails); it is counted, and any
+        # other status fails. Even os._exit was seen to end in SIGSEGV (1 of 160 clients).
+        teardown = (HUNG, CRASHED)
         rc_churn = churn.returncode if churn else 0
         hung += sum(rc in teardown for rc in rcs + [rc_churn])
         check(all(rc == 0 or rc in teardown for rc in rcs), f"every client ran to its end: exit codes {rcs}")
@@ -310,8 +311,7 @@ def storm(a):
     n = len(codes) + len(unanswered)
     check(n == rounds * per * a.clients, f"{n} calls made")
     check(not unanswered, f"every call answered ({len(unanswered)} not (service, kind, index): {unanswered[:5]})")
-    if a.clean:
-        print(f"{hung} client processes' rclpy shutdown hung (ended by SIGALRM after 10 s) or crashed", flush=True)
+    print(f"{hung} client processes hung (ended by SIGALRM after 10 s) or crashed at their end", flush=True)
     slow_warm = [w for w in warm if w > 1.0]
     print(f"first answers: {len(slow_warm)} of {len(warm)} clients waited over 1 s for theirs (max {max(warm):.1f} s)",
           flush=True)
