@@ -208,63 +208,25 @@ fn main() -> anyhow::Result<()> {
         });
     }
 
-    // salva3d, from the same particles and walls.
-    let walls: Vec<Vec3> = template.boundary.x.clone();
-    let solver: DFSPHSolver<CubicSplineKernel, CubicSplineKernel> = DFSPHSolver::new();
-    let mut liquid = LiquidWorld::new(solver, r as f32, 2.0, 1.0);
-    // salva (like SPlisHSPlasH) gives a particle the volume 0.8 (2 r)^3, so its rest
-    // state is denser than a lattice of spacing 2 r: its densities are measured with
-    // its own particle mass.
-    let salva_mass = 0.8 * template.params.mass;
-    liquid.add_fluid(Fluid::new(template.fluid.x.clone(), r as f32, 1000.0, Default::default()));
-    liquid.add_boundary(Boundary::new(walls, Default::default()));
-    let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut t, mut wall, mut substeps, mut frames) = (0.0f64, 0.0, 0u64, 0u64);
-    let mut salva_failed_at = None;
-    let mut next = 0.0;
-    while duration - t > 1e-9 {
-        if t + 1e-12 >= next {
-            let x = liquid.fluids().iter().next().map(|(_, f)| f.positions.clone()).unwrap_or_default();
-            let (d, c, f) = measure(&template, salva_mass, x, x0, spacing);
-            dens.push(d);
-            comp.push(c);
-            front.push((t, f));
-            next += SAMPLE_EVERY;
-        }
-        let dt = SALVA_FRAME.min(duration - t);
-        let t0 = Instant::now();
-        // salva asserts on particles it finds with no density (seen at 30k particles
-        // when the surge hits the far wall): reported, and its run ends there.
-        let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| liquid.step(dt as f32, &gravity)));
-        if stepped.is_err() {
-            println!("salva3d panicked at t = {t:.3} s; its figures below cover 0..{t:.3} s");
-            salva_failed_at = Some(t);
-            break;
-        }
-        wall += t0.elapsed().as_secs_f64();
-        substeps += liquid.counters.nsubsteps as u64;
-        frames += 1;
-        t += dt;
+    // salva3d, from the same particles and walls: as it ships (its solves stop at 5 %
+    // mean density error), and with fluidrig's DFSPH tolerances, so that the two
+    // DFSPHs are also compared at about equal compression.
+    let ours = fluidrig_sph::dfsph::DfsphParams::DEFAULT;
+    let salva_solvers = [
+        ("salva3d DFSPH (5 ms frames)", DFSPHSolver::new()),
+        ("salva3d DFSPH, fluidrig's tolerances", {
+            let mut s = DFSPHSolver::new();
+            s.max_density_error = ours.max_density_error as f32;
+            s.max_divergence_error = ours.max_divergence_error as f32;
+            s.max_pressure_iter = ours.max_iterations as usize;
+            s.max_divergence_iter = ours.max_iterations as usize;
+            s
+        }),
+    ];
+    let n_ours = sides.len();
+    for (label, solver) in salva_solvers {
+        sides.push(run_salva(label, solver, &template, &gravity, duration, (r, x0, spacing)));
     }
-    let salva = Side {
-        solver: "salva3d DFSPH (5 ms frames)",
-        fluid_particles: n,
-        steps: substeps,
-        wall_s: wall,
-        us_per_particle_step: wall * 1e6 / (substeps as f64 * n as f64),
-        us_per_particle_frame: Some(wall * 1e6 / (frames as f64 * n as f64)),
-        iterations_per_step: None,
-        wall_s_per_simulated_s: wall / t.max(1e-9),
-        simulated_s: t,
-        mean_density_error: mean(&dens),
-        mean_compression: mean(&comp),
-        front_rms_vs_experiment: front_error(&front),
-    };
-    if let Some(t) = salva_failed_at {
-        println!("(salva3d stopped at {t:.3} s of {duration} s)");
-    }
-
-    sides.push(salva);
     println!(
         "{:<36} {:>7} {:>9} {:>8} {:>10} {:>11} {:>12} {:>10} {:>10} {:>9}",
         "solver",
@@ -293,19 +255,93 @@ fn main() -> anyhow::Result<()> {
             100.0 * s.front_rms_vs_experiment
         );
     }
-    let salva = sides.last().expect("salva ran");
-    for ours in &sides[..sides.len() - 1] {
-        println!(
-            "salva / {}: cost per particle-step {:.1}x, wall time per simulated second {:.2}x, mean compression {:.1}x",
-            ours.solver,
-            salva.us_per_particle_step / ours.us_per_particle_step,
-            salva.wall_s_per_simulated_s / ours.wall_s_per_simulated_s,
-            salva.mean_compression / ours.mean_compression
-        );
+    let (ours, salvas) = sides.split_at(n_ours);
+    for (k, salva) in salvas.iter().enumerate() {
+        // Against the tolerance-matched salva, fluidrig's DFSPH rows only.
+        for mine in ours.iter().filter(|s| k == 0 || s.iterations_per_step.is_some()) {
+            println!(
+                "{} / {}: cost per particle-step {:.1}x, wall time per simulated second {:.2}x, mean compression {:.1}x",
+                salva.solver,
+                mine.solver,
+                salva.us_per_particle_step / mine.us_per_particle_step,
+                salva.wall_s_per_simulated_s / mine.wall_s_per_simulated_s,
+                salva.mean_compression / mine.mean_compression
+            );
+        }
     }
     let out = std::path::Path::new("bench_out");
     std::fs::create_dir_all(out)?;
     std::fs::write(out.join("salva_side_by_side.json"), serde_json::to_string_pretty(&sides)?)?;
     println!("data: bench_out/salva_side_by_side.json");
     Ok(())
+}
+
+/// salva3d's run of the dam break from `template`'s particles and walls with `solver`,
+/// particles of radius `r`, in 5 ms frames, measured as fluidrig's runs are (`x0` and
+/// `spacing` for the front).
+fn run_salva(
+    label: &'static str,
+    solver: DFSPHSolver<CubicSplineKernel, CubicSplineKernel>,
+    template: &FluidWorld,
+    gravity: &Vec3,
+    duration: f64,
+    (r, x0, spacing): (f64, f64, f32),
+) -> Side {
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let n = template.fluid.len();
+    let walls: Vec<Vec3> = template.boundary.x.clone();
+    let mut liquid = LiquidWorld::new(solver, r as f32, 2.0, 1.0);
+    // salva (like SPlisHSPlasH) gives a particle the volume 0.8 (2 r)^3, so its rest
+    // state is denser than a lattice of spacing 2 r: its densities are measured with
+    // its own particle mass.
+    let salva_mass = 0.8 * template.params.mass;
+    liquid.add_fluid(Fluid::new(template.fluid.x.clone(), r as f32, 1000.0, Default::default()));
+    liquid.add_boundary(Boundary::new(walls, Default::default()));
+    let (mut front, mut dens, mut comp) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut t, mut wall, mut substeps, mut frames) = (0.0f64, 0.0, 0u64, 0u64);
+    let mut salva_failed_at = None;
+    let mut next = 0.0;
+    while duration - t > 1e-9 {
+        if t + 1e-12 >= next {
+            let x = liquid.fluids().iter().next().map(|(_, f)| f.positions.clone()).unwrap_or_default();
+            let (d, c, f) = measure(template, salva_mass, x, x0, spacing);
+            dens.push(d);
+            comp.push(c);
+            front.push((t, f));
+            next += SAMPLE_EVERY;
+        }
+        let dt = SALVA_FRAME.min(duration - t);
+        let t0 = Instant::now();
+        // salva asserts on particles it finds with no density (seen at 30k particles
+        // when the surge hits the far wall): reported, and its run ends there.
+        let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| liquid.step(dt as f32, gravity)));
+        if stepped.is_err() {
+            println!("{label} panicked at t = {t:.3} s; its figures below cover 0..{t:.3} s");
+            salva_failed_at = Some(t);
+            break;
+        }
+        wall += t0.elapsed().as_secs_f64();
+        substeps += liquid.counters.nsubsteps as u64;
+        frames += 1;
+        t += dt;
+    }
+    let salva = Side {
+        solver: label,
+        fluid_particles: n,
+        steps: substeps,
+        wall_s: wall,
+        us_per_particle_step: wall * 1e6 / (substeps as f64 * n as f64),
+        us_per_particle_frame: Some(wall * 1e6 / (frames as f64 * n as f64)),
+        iterations_per_step: None,
+        wall_s_per_simulated_s: wall / t.max(1e-9),
+        simulated_s: t,
+        mean_density_error: mean(&dens),
+        mean_compression: mean(&comp),
+        front_rms_vs_experiment: front_error(&front),
+    };
+    if let Some(t) = salva_failed_at {
+        println!("({label} stopped at {t:.3} s of {duration} s)");
+    }
+
+    salva
 }
