@@ -1,8 +1,9 @@
 //! The ROS 2 node against a real rclpy client (the PyPI wheels), all DDS inside a private
 //! network namespace: topics, services (success and error paths), parameters, names,
-//! clean shutdown on SIGTERM and SIGINT. The checks themselves are in
-//! tests/ros/node_client.py; this test builds the client's environment (cached by a
-//! hash of its inputs in target/ros-venv) and runs tests/ros/node_test.sh.
+//! clean shutdown on SIGTERM and SIGINT, and a stop signal (tests/ros/stop_test.sh). The
+//! rclpy checks are in tests/ros/node_client.py; this test builds the client's
+//! environment (cached by a hash of its inputs in target/ros-venv) and runs
+//! tests/ros/node_test.sh.
 
 mod common;
 use common::{repo_path, ros_script_in_netns, ros_venv};
@@ -25,4 +26,15 @@ fn node_serves_a_real_rclpy_client() {
     // Every check prints one `ok:` line; fewer than this means the client stopped early.
     assert!(checks >= 100, "only {checks} checks ran:\n{log}");
     println!("{log}");
+}
+
+/// A node stopped for a moment (SIGSTOP then SIGCONT, as Ctrl-Z and `fg` or a debugger
+/// attaching do) loses RustDDS's threads to the EINTR that follows: it must then exit
+/// with status 1 saying why, never go on simulating where no one can reach it; Ctrl-Z
+/// (SIGTSTP) itself is ignored. tests/ros/stop_test.sh.
+#[test]
+fn a_node_stopped_for_a_moment_exits_rather_than_going_deaf() {
+    let (ok, log) = ros_script_in_netns("stop_test.sh", &["config/scenes/ros_test_tank.yaml".into()]);
+    println!("{log}");
+    assert!(ok && log.contains("stop_test.sh: all checks passed"), "the stop test failed:\n{log}");
 }

@@ -165,6 +165,7 @@ pub fn run(
         })
         .context("cannot install the SIGINT/SIGTERM handler")?;
     }
+    dds_watchdog(stop_tx.clone());
     crate::info!(
         "node {} on ROS domain {domain} ({rmw} service mapping); {}",
         node.borrow().fully_qualified_name(),
@@ -213,6 +214,7 @@ pub fn run(
         }
     });
     crate::info!("shutting down ({why})");
+    let dds_lost = why == DDS_LOST;
     // The rest goes to stderr only: the node's writers go with it.
     crate::log::clear_sink();
     let _ = handle.send(Command::Quit);
@@ -225,7 +227,53 @@ pub fn run(
         clouds_sent.load(Ordering::Relaxed)
     );
     crate::info!("{}", peers.summary());
+    if dds_lost {
+        anyhow::bail!("{DDS_LOST}: restart the node");
+    }
     Ok(())
+}
+
+/// Why the node stops when RustDDS's threads are gone.
+const DDS_LOST: &str = "its DDS threads stopped (after a stop signal: Ctrl-Z, SIGSTOP, a debugger attaching)";
+
+/// RustDDS 0.15.1 ends its event loop and its discovery thread on any error from
+/// `poll`, EINTR included, and Linux's epoll_wait fails with EINTR after a stop signal
+/// and SIGCONT (signal(7)): a node stopped for a moment would then go on simulating
+/// while no one can reach it. So Ctrl-Z (SIGTSTP) is ignored, and a thread watches
+/// that both of RustDDS's threads still run (by their names, in /proc/self/task; a
+/// second apart); when one is gone it stops the node, which then exits with status 1
+/// for a launch file or supervisor to restart it.
+fn dds_watchdog(stop: async_channel::Sender<&'static str>) {
+    // SAFETY: setting a signal's disposition to SIG_IGN runs no handler.
+    unsafe {
+        libc::signal(libc::SIGTSTP, libc::SIG_IGN);
+    }
+    let threads = || -> Option<(bool, bool)> {
+        let mut seen = (false, false);
+        for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
+            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+            // Thread names are cut to 15 bytes: "RustDDS Participant N event loop",
+            // "RustDDS discovery thread".
+            seen.0 |= comm.starts_with("RustDDS Partici");
+            seen.1 |= comm.starts_with("RustDDS discove");
+        }
+        Some(seen)
+    };
+    // Where /proc cannot say (not Linux), nothing is watched.
+    if threads() != Some((true, true)) {
+        return;
+    }
+    let spawned = std::thread::Builder::new().name("dds-watch".into()).spawn(move || loop {
+        std::thread::sleep(std::time::Duration::from_secs(1));
+        if threads() != Some((true, true)) {
+            crate::error!("the node can no longer be reached: {DDS_LOST}");
+            let _ = stop.try_send(DDS_LOST);
+            return;
+        }
+    });
+    if let Err(e) = spawned {
+        crate::warn!("cannot start the DDS watchdog: {e}");
+    }
 }
 
 /// The DDS participant's status events, read as they come. ros2-client's spinner
