@@ -165,7 +165,8 @@ pub fn run(
         })
         .context("cannot install the SIGINT/SIGTERM handler")?;
     }
-    dds_watchdog(stop_tx.clone());
+    let stopping = Arc::new(AtomicBool::new(false));
+    dds_watchdog(stop_tx.clone(), stopping.clone());
     crate::info!(
         "node {} on ROS domain {domain} ({rmw} service mapping); {}",
         node.borrow().fully_qualified_name(),
@@ -213,6 +214,8 @@ pub fn run(
             _ = servers.serve(&services).fuse() => "services closed".to_string(),
         }
     });
+    // From here RustDDS's threads end with the node: the watchdog must not call that lost.
+    stopping.store(true, Ordering::Relaxed);
     crate::info!("shutting down ({why})");
     let dds_lost = why == DDS_LOST;
     // The rest goes to stderr only: the node's writers go with it.
@@ -242,8 +245,8 @@ const DDS_LOST: &str = "its DDS threads stopped (after a stop signal: Ctrl-Z, SI
 /// while no one can reach it. So Ctrl-Z (SIGTSTP) is ignored, and a thread watches
 /// that both of RustDDS's threads still run (by their names, in /proc/self/task; a
 /// second apart); when one is gone it stops the node, which then exits with status 1
-/// for a launch file or supervisor to restart it.
-fn dds_watchdog(stop: async_channel::Sender<&'static str>) {
+/// for a launch file or supervisor to restart it. Once `stopping`, it says nothing.
+fn dds_watchdog(stop: async_channel::Sender<&'static str>, stopping: Arc<AtomicBool>) {
     // SAFETY: setting a signal's disposition to SIG_IGN runs no handler.
     unsafe {
         libc::signal(libc::SIGTSTP, libc::SIG_IGN);
@@ -265,6 +268,9 @@ fn dds_watchdog(stop: async_channel::Sender<&'static str>) {
     }
     let spawned = std::thread::Builder::new().name("dds-watch".into()).spawn(move || loop {
         std::thread::sleep(std::time::Duration::from_secs(1));
+        if stopping.load(Ordering::Relaxed) {
+            return;
+        }
         if threads() != Some((true, true)) {
             crate::error!("the node can no longer be reached: {DDS_LOST}");
             let _ = stop.try_send(DDS_LOST);
