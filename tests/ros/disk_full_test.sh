@@ -19,10 +19,8 @@ export FLUIDRIG_LOOPBACK_ONLY=1
 mkdir -p "$W/small"
 mount -t tmpfs -o size=600k tmpfs "$W/small"
 
-wait_for() { # FILE TEXT SECONDS
-    for _ in $(seq 1 $(( $3 * 10 ))); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
-    echo "disk_full_test.sh: no '$2' in $1 after $3 s:"; cat "$1"; return 1
-}
+# shellcheck source=lib.sh
+source tests/ros/lib.sh
 
 "$BIN" run config/scenes/ros_test_tank.yaml --record "$W/small/bag" > "$W/node.log" 2>&1 &
 N=$!

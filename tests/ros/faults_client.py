@@ -220,6 +220,7 @@ def leave(node, code, clean):
 # A client ended by SIGALRM (its rclpy shutdown hung) or by SIGSEGV at its end (see
 # leave), after its work.
 HUNG, CRASHED = -signal.SIGALRM, -signal.SIGSEGV
+TEARDOWN = (HUNG, CRASHED)
 
 
 def churn(a):
@@ -292,11 +293,10 @@ def storm(a):
         # A teardown that hung or crashed came after the client's work (its results are
         # read below: a client that did not write them fails); it is counted, and any
         # other status fails. Even os._exit was seen to end in SIGSEGV (1 of 160 clients).
-        teardown = (HUNG, CRASHED)
         rc_churn = churn.returncode if churn else 0
-        hung += sum(rc in teardown for rc in rcs + [rc_churn])
-        check(all(rc == 0 or rc in teardown for rc in rcs), f"every client ran to its end: exit codes {rcs}")
-        check(rc_churn == 0 or (rc_churn in teardown and " 0 not of" in out),
+        hung += sum(rc in TEARDOWN for rc in rcs + [rc_churn])
+        check(all(rc == 0 or rc in TEARDOWN for rc in rcs), f"every client ran to its end: exit codes {rcs}")
+        check(rc_churn == 0 or (rc_churn in TEARDOWN and " 0 not of" in out),
               "the joining and leaving subscriber saw the whole fluid every time")
         for o in outs:
             with open(o) as f:

@@ -13,10 +13,8 @@ PY="$VENV/bin/python"
 export FLUIDRIG_LOOPBACK_ONLY=1
 mkdir -p "$W"
 
-wait_for() { # FILE TEXT SECONDS
-    for _ in $(seq 1 $(( $3 * 10 ))); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
-    echo "record_test.sh: no '$2' in $1 after $3 s:"; cat "$1"; return 1
-}
+# shellcheck source=lib.sh
+source tests/ros/lib.sh
 frames_of() { "$PY" -c 'import sys, yaml
 m = yaml.safe_load(open(sys.argv[1] + "/metadata.yaml"))["rosbag2_bagfile_information"]
 print(next(t["message_count"] for t in m["topics_with_message_count"] if t["topic_metadata"]["name"] == "/rigid/poses"))' "$1"; }

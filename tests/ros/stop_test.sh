@@ -8,13 +8,14 @@
 set -euo pipefail
 BIN=$1 SCENE=$2
 cd "$(dirname "$0")/../.."
+# shellcheck source=lib.sh
+source tests/ros/lib.sh
 export FLUIDRIG_LOOPBACK_ONLY=1
 LOG=$(mktemp -d)
 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
 N=$!
 trap 'kill -9 "$N" 2>/dev/null || true' EXIT
-for _ in $(seq 100); do grep -q "on ROS domain" "$LOG/node.log" && break; sleep 0.1; done
-grep -q "on ROS domain" "$LOG/node.log" || { echo "stop_test.sh: the node did not start"; cat "$LOG/node.log"; exit 1; }
+wait_for "$LOG/node.log" "on ROS domain" 10
 dds_threads() { cat /proc/"$N"/task/*/comm 2>/dev/null | grep -c '^RustDDS' || true; }
 [ "$(dds_threads)" = 2 ] || { echo "stop_test.sh: expected RustDDS's two threads, found $(dds_threads)"; exit 1; }
 kill -TSTP "$N"
@@ -29,7 +30,7 @@ for _ in $(seq 50); do
 done
 if [ "$rc" = exited ]; then
     nrc=0; wait "$N" || nrc=$?
-    cat "$LOG/node.log" | tail -5
+    tail -5 "$LOG/node.log"
     [ "$nrc" = 1 ] || { echo "stop_test.sh: the node exited $nrc, expected 1"; exit 1; }
     grep -q "can no longer be reached" "$LOG/node.log" || { echo "stop_test.sh: no message saying why"; exit 1; }
     echo "ok: after SIGSTOP and SIGCONT the node's DDS stopped and the node exited 1, saying why"

@@ -51,6 +51,11 @@ struct Side {
     front_rms_vs_experiment: f64,
 }
 
+/// The mean of `v` (0 for none).
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
 /// (T, Z/L) of the experiment.
 fn experiment() -> Vec<(f64, f64)> {
     KO_DATA
@@ -123,7 +128,6 @@ fn main() -> anyhow::Result<()> {
          {duration} s simulated, {threads} threads",
         template.boundary.len()
     );
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     // fluidrig as shipped, then with the paper's CFL rule (no acoustic limit), then
     // also with half the speed of sound: WCSPH trades density error for step size.
     let c_auto = scene.solver.speed_of_sound;
@@ -211,15 +215,15 @@ fn main() -> anyhow::Result<()> {
     // salva3d, from the same particles and walls: as it ships (its solves stop at 5 %
     // mean density error), and with fluidrig's DFSPH tolerances, so that the two
     // DFSPHs are also compared at about equal compression.
-    let ours = fluidrig_sph::dfsph::DfsphParams::DEFAULT;
+    let tol = fluidrig_sph::dfsph::DfsphParams::DEFAULT;
     let salva_solvers = [
         ("salva3d DFSPH (5 ms frames)", DFSPHSolver::new()),
         ("salva3d DFSPH, fluidrig's tolerances", {
             let mut s = DFSPHSolver::new();
-            s.max_density_error = ours.max_density_error as f32;
-            s.max_divergence_error = ours.max_divergence_error as f32;
-            s.max_pressure_iter = ours.max_iterations as usize;
-            s.max_divergence_iter = ours.max_iterations as usize;
+            s.max_density_error = tol.max_density_error as f32;
+            s.max_divergence_error = tol.max_divergence_error as f32;
+            s.max_pressure_iter = tol.max_iterations as usize;
+            s.max_divergence_iter = tol.max_iterations as usize;
             s
         }),
     ];
@@ -287,7 +291,6 @@ fn run_salva(
     duration: f64,
     (r, x0, spacing): (f64, f64, f32),
 ) -> Side {
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let n = template.fluid.len();
     let walls: Vec<Vec3> = template.boundary.x.clone();
     let mut liquid = LiquidWorld::new(solver, r as f32, 2.0, 1.0);
