@@ -1,6 +1,7 @@
 //! The ROS 2 node against a real rclpy client (the PyPI wheels), all DDS inside a private
 //! network namespace: topics, services (success and error paths), parameters, names,
-//! clean shutdown on SIGTERM and SIGINT, and a stop signal (tests/ros/stop_test.sh). The
+//! clean shutdown on SIGTERM and SIGINT, a stop signal (tests/ros/stop_test.sh) and a
+//! subscriber that stops acknowledging (tests/ros/stall_test.sh). The
 //! rclpy checks are in tests/ros/node_client.py; this test builds the client's
 //! environment (cached by a hash of its inputs in target/ros-venv) and runs
 //! tests/ros/node_test.sh.
@@ -37,4 +38,18 @@ fn a_node_stopped_for_a_moment_exits_rather_than_going_deaf() {
     let (ok, log) = ros_script_in_netns("stop_test.sh", &["config/scenes/ros_test_tank.yaml".into()]);
     println!("{log}");
     assert!(ok && log.contains("stop_test.sh: all checks passed"), "the stop test failed:\n{log}");
+}
+
+/// A reliable subscriber that stops acknowledging (stopped, hung, or killed while its
+/// participant's lease runs) fills the node's send windows: the node must drop and
+/// count what its writers cannot take and go on answering services, not wait on the
+/// thread that serves them (it went deaf 68 s into such a stall at the default window).
+/// tests/ros/stall_test.sh, with a window of 64 messages.
+#[test]
+fn a_subscriber_that_stops_acknowledging_never_stops_the_services() {
+    let venv = ros_venv();
+    let args = [venv.into_os_string(), "config/scenes/ros_test_tank.yaml".into(), "5".into()];
+    let (ok, log) = ros_script_in_netns("stall_test.sh", &args);
+    println!("{log}");
+    assert!(ok && log.contains("stall_test.sh: all checks passed"), "the stall test failed:\n{log}");
 }

@@ -17,6 +17,12 @@
         The clients end as killed processes do; with --clean as ROS processes should
         (rclpy shut down).
         Prints `ok: ...` per check and `faults_client: all checks passed`.
+    faults_client.py stall SECONDS OUT.json
+        A subscriber of the node's reliable streams (/clock, the cloud, /tf, the poses)
+        in a process of its own is stopped (SIGSTOP) for SECONDS, so it acknowledges
+        nothing, as a hung or suspended program would; meanwhile this client asks
+        get_simulation_state every 0.1 s and counts /clock and the clouds. Writes each
+        call's latency (before, during, after the stall) to OUT.json.
 """
 
 import argparse
@@ -35,7 +41,9 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from geometry_msgs.msg import PoseArray
 from sensor_msgs.msg import PointCloud2
+from tf2_msgs.msg import TFMessage
 from simulation_interfaces.msg import Result
 from simulation_interfaces.srv import (
     DeleteEntity, GetEntities, GetEntityState, GetSimulationState, ResetSimulation, SetEntityState,
@@ -79,18 +87,26 @@ def call(cli, req, timeout=30.0):
     return fut.result()
 
 
-def watch(a):
+def watching(name, clocks, clouds, now):
+    """A node NAME that appends the now() of each /clock message and cloud to CLOCKS
+    and CLOUDS, spun on a thread of its own; returns its get_simulation_state client,
+    once the service is there."""
     rclpy.init()
-    node = Node("fluidrig_fault_watch")
-    seen = {"clock": [], "cloud": [], "state": []}
-    node.create_subscription(Clock, "/clock", lambda m: seen["clock"].append(time.time()), 10)
-    node.create_subscription(PointCloud2, "/fluid/particles", lambda m: seen["cloud"].append(time.time()),
+    node = Node(name)
+    node.create_subscription(Clock, "/clock", lambda m: clocks.append(now()), 10)
+    node.create_subscription(PointCloud2, "/fluid/particles", lambda m: clouds.append(now()),
                              QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE))
     cli = node.create_client(GetSimulationState, "/fluidrig/get_simulation_state")
     ex = MultiThreadedExecutor()
     ex.add_node(node)
     threading.Thread(target=ex.spin, daemon=True).start()
     check(cli.wait_for_service(timeout_sec=30.0), "get_simulation_state is served")
+    return cli
+
+
+def watch(a):
+    seen = {"clock": [], "cloud": [], "state": []}
+    cli = watching("fluidrig_fault_watch", seen["clock"], seen["cloud"], time.time)
     print("watching", flush=True)
     end = time.monotonic() + a.seconds
     unanswered = 0
@@ -108,6 +124,72 @@ def watch(a):
           f"{len(seen['state'])} answers, {unanswered} unanswered", flush=True)
     # Shutting rclpy down beside the spinning executor thread was seen to abort
     # ("terminate called without an active exception"); everything is written.
+    os._exit(0)
+
+
+def stalled_subscriber(a):
+    """Subscribes to the node's reliable streams, says `ready` once a cloud came, then
+    reads on until its parent stops it (SIGSTOP) and kills it."""
+    rclpy.init()
+    node = Node("fluidrig_stalled_subscriber")
+    got = {"clock": 0, "cloud": 0}
+    def count(k):
+        def f(_m):
+            got[k] += 1
+        return f
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(Clock, "/clock", count("clock"), reliable)
+    node.create_subscription(PointCloud2, "/fluid/particles", count("cloud"), reliable)
+    node.create_subscription(TFMessage, "/tf", lambda _m: None, reliable)
+    node.create_subscription(PoseArray, "/rigid/poses", lambda _m: None, reliable)
+    said = False
+    while True:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if not said and got["cloud"]:
+            print("ready", flush=True)
+            said = True
+
+
+def stall(a):
+    clocks, clouds = [], []
+    cli = watching("fluidrig_stall_watch", clocks, clouds, time.monotonic)
+    while call(cli, GetSimulationState.Request(), timeout=5.0) is None:
+        pass
+    sub = subprocess.Popen([sys.executable, __file__, "stalled-subscriber"], stdout=subprocess.PIPE, text=True)
+    check(sub.stdout.readline().strip() == "ready", "the subscriber to be stopped receives the cloud")
+    calls = []  # (phase, seconds since the stop, latency or None)
+
+    def ask(phase, seconds, t0):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            t = time.monotonic()
+            r = call(cli, GetSimulationState.Request(), timeout=5.0)
+            calls.append((phase, round(t - t0, 3), None if r is None else time.monotonic() - t))
+            time.sleep(0.1)
+
+    t0 = time.monotonic()
+    ask("before", 3.0, t0)
+    t_stop = time.monotonic()
+    os.kill(sub.pid, signal.SIGSTOP)
+    ask("stalled", a.seconds, t_stop)
+    t_kill = time.monotonic()
+    sub.kill()
+    sub.wait()
+    ask("after", 3.0, t_stop)
+    rate = lambda ts, lo, hi: sum(lo <= t < hi for t in ts) / (hi - lo)
+    out = {"calls": calls,
+           "clock_hz": {"before": rate(clocks, t0, t_stop), "stalled": rate(clocks, t_stop, t_kill)},
+           "cloud_hz": {"before": rate(clouds, t0, t_stop), "stalled": rate(clouds, t_stop, t_kill)}}
+    with open(a.out, "w") as f:
+        json.dump(out, f)
+    for phase in ("before", "stalled", "after"):
+        lat = sorted(c[2] for c in calls if c[0] == phase and c[2] is not None)
+        lost = sum(1 for c in calls if c[0] == phase and c[2] is None)
+        print(f"{phase}: {len(lat)} answered, {lost} unanswered in 5 s; latency median "
+              f"{1e3 * lat[len(lat) // 2] if lat else float('nan'):.1f} ms, max {1e3 * lat[-1] if lat else float('nan'):.1f} ms",
+              flush=True)
+    print(f"/clock {out['clock_hz']['before']:.1f} Hz before, {out['clock_hz']['stalled']:.1f} Hz stalled; "
+          f"clouds {out['cloud_hz']['before']:.1f} Hz before, {out['cloud_hz']['stalled']:.1f} Hz stalled", flush=True)
     os._exit(0)
 
 
@@ -375,8 +457,13 @@ def main():
     sc.add_argument("--spawn-at", **spawn_at)
     sc.add_argument("--cube", type=float, default=0.03)
     sc.add_argument("--clean", **clean)
+    sl = sub.add_parser("stall")
+    sl.add_argument("seconds", type=float)
+    sl.add_argument("out")
+    sub.add_parser("stalled-subscriber")
     a = p.parse_args()
-    {"watch": watch, "storm": storm, "churn": churn, "storm-client": storm_client}[a.mode.replace("_", "-")](a)
+    {"watch": watch, "storm": storm, "churn": churn, "storm-client": storm_client, "stall": stall,
+     "stalled-subscriber": stalled_subscriber}[a.mode.replace("_", "-")](a)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ YAML
 cat >"$OUT/run.sh" <<RUN
 set -euo pipefail
 source "$VENV/env.sh"
-"$ROOT/target/release/fluidrig" run "$OUT/tank.yaml" --republish-hz $HZ --ros-args -p start_paused:=true -p max_points:=$MAXP -p point_fields:=speed >"$OUT/node.log" 2>&1 &
+"${FLUIDRIG:-$ROOT/target/release/fluidrig}" run "$OUT/tank.yaml" --republish-hz $HZ --ros-args -p start_paused:=true -p max_points:=$MAXP -p point_fields:=speed >"$OUT/node.log" 2>&1 &
 NODE=\$!
 "$VENV/bin/python" "$ROOT/tests/ros/throughput.py" $SECS $HZ
 kill -INT \$NODE; wait \$NODE || true

@@ -4,14 +4,22 @@
 use crate::error::input_error;
 use crate::msgs::topics::Qos;
 use anyhow::anyhow;
-use ros2_client::{Context, MessageTypeName, Name, Publisher, ServiceMapping};
+use ros2_client::dds::rustdds::{
+    policy, DomainParticipant, QosPolicies, QosPolicyBuilder, TopicDescription, TopicKind,
+};
+use ros2_client::{Context, MessageTypeName, Name, Publisher, ServiceMapping, WriteError};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 /// The ros2-client profile of a publisher's QoS.
 pub fn qos_profile(q: &Qos) -> ros2_client::QosProfile {
     use ros2_client::qos::{Durability, History, Reliability, WhenFull};
     ros2_client::QosProfile {
+        // A full send window fails the write at once (counted by [`Writer`]): waiting
+        // would hold the one thread that also answers every service.
         reliability: if q.reliable {
-            Reliability::Reliable { when_full: WhenFull::DEFAULT }
+            Reliability::Reliable { when_full: WhenFull::Fail }
         } else {
             Reliability::BestEffort
         },
@@ -46,17 +54,134 @@ pub fn ros_context() -> anyhow::Result<(Context, u16)> {
     Ok((ctx, domain))
 }
 
-/// A publisher of `pkg/msg/Type` on the fully resolved topic `name`, offering `qos`.
+/// How many messages a topic's writer holds for its slowest reliable subscriber, as
+/// RustDDS does by default (its send window: a write past it fails, counted by
+/// [`Writer`]). `FLUIDRIG_SEND_WINDOW` sets it (1 to 65,536), for every topic but the cloud
+/// (which [`cloud_window`] bounds by bytes too).
+pub const SEND_WINDOW: usize = 8192;
+
+/// The send window: `FLUIDRIG_SEND_WINDOW`, else [`SEND_WINDOW`].
+pub fn send_window() -> anyhow::Result<usize> {
+    match std::env::var("FLUIDRIG_SEND_WINDOW") {
+        Err(_) => Ok(SEND_WINDOW),
+        Ok(s) => match s.trim().parse::<usize>() {
+            Ok(n) if (1..=65_536).contains(&n) => Ok(n),
+            _ => Err(input_error(format!("FLUIDRIG_SEND_WINDOW: expected a message count 1..=65536, got `{s}`"))),
+        },
+    }
+}
+
+/// Bytes of clouds the cloud's writer may hold for a subscriber that stopped
+/// acknowledging: RustDDS keeps every unacknowledged message until the subscriber's
+/// participant is gone, which is never for one that announced an infinite lease.
+pub const CLOUD_HOLD_BYTES: usize = 256 << 20;
+
+/// The cloud writer's send window for clouds of up to `max_points` points: what
+/// [`CLOUD_HOLD_BYTES`] holds at 24 bytes a point (every extra field), at least 64
+/// clouds (a frame split into more clouds than the window would lose its last ones when
+/// published faster than acknowledged), at most `window`.
+pub fn cloud_window(max_points: usize, window: usize) -> usize {
+    (CLOUD_HOLD_BYTES / (24 * max_points.max(1))).max(64).min(window)
+}
+
+/// A publisher that never waits (see [`qos_profile`]). A message it could not send (its
+/// send window full: a reliable subscriber has not acknowledged the last `window`
+/// messages, being stopped, hung, or gone without its participant leaving; or any
+/// other write error) is counted, said on the first and each time the count doubles,
+/// and summed in [`unsent_summary`].
+pub struct Writer<M: serde::Serialize> {
+    publisher: Publisher<M>,
+    topic: String,
+    window: usize,
+    unsent: AtomicU64,
+}
+
+impl<M: serde::Serialize> Writer<M> {
+    /// Sends `m`; false (counted and said) when it was not sent.
+    pub fn publish(&self, m: M) -> bool {
+        self.send(m, true)
+    }
+
+    /// As [`Self::publish`], without saying it (for `/rosout`, whose writer is the log's own).
+    pub fn publish_quietly(&self, m: M) -> bool {
+        self.send(m, false)
+    }
+
+    fn send(&self, m: M, say: bool) -> bool {
+        let e = match self.publisher.publish(m) {
+            Ok(()) => return true,
+            Err(e) => e,
+        };
+        let n = self.unsent.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Ok(mut all) = UNSENT.lock() {
+            *all.entry(self.topic.clone()).or_default() += 1;
+        }
+        if say && n.is_power_of_two() {
+            // Said without the message (a cloud's bytes).
+            match e {
+                WriteError::WouldBlock { .. } => crate::warn!(
+                    "{}: {n} message(s) not sent so far: a reliable subscriber has not acknowledged the last {} \
+                     (stopped, hung, or gone without leaving; RustDDS holds them until its participant's lease ends)",
+                    self.topic,
+                    self.window
+                ),
+                e => crate::warn!("{}: {n} message(s) not sent so far ({e})", self.topic),
+            }
+        }
+        false
+    }
+}
+
+/// Messages not sent, by topic, over the process's life.
+static UNSENT: Mutex<BTreeMap<String, u64>> = Mutex::new(BTreeMap::new());
+
+/// "N messages not sent (topic n, ...)", or None when every message went out.
+pub fn unsent_summary() -> Option<String> {
+    let all = UNSENT.lock().ok()?;
+    let total: u64 = all.values().sum();
+    (total > 0).then(|| {
+        let by: Vec<String> = all.iter().map(|(t, n)| format!("{t} {n}")).collect();
+        format!("{total} messages not sent because a subscriber did not acknowledge them ({})", by.join(", "))
+    })
+}
+
+/// A publisher of `pkg/msg/Type` on the fully resolved topic `name`, offering `qos`, with
+/// a send window of [`send_window`] messages.
 pub fn create_publisher<M: serde::Serialize>(
     node: &mut ros2_client::Node,
+    participant: &DomainParticipant,
+    name: &str,
+    ty: (&str, &str),
+    qos: Qos,
+) -> anyhow::Result<Writer<M>> {
+    create_publisher_with_window(node, participant, name, ty, qos, send_window()?)
+}
+
+/// [`create_publisher`] with a send window of `window` messages.
+pub fn create_publisher_with_window<M: serde::Serialize>(
+    node: &mut ros2_client::Node,
+    participant: &DomainParticipant,
     name: &str,
     (pkg, ty): (&str, &str),
     qos: Qos,
-) -> anyhow::Result<Publisher<M>> {
-    let n = Name::parse(name).map_err(|e| anyhow!("topic name `{name}`: {e:?}"))?;
+    window: usize,
+) -> anyhow::Result<Writer<M>> {
+    let n = Name::parse(name).map_err(|e| anyhow!("topic `{name}`: {e:?}"))?;
     let q = qos_profile(&qos);
+    // ros2-client's profile has no resource limits, which set RustDDS's send window: the
+    // topic is made again on the participant with them (same DDS name and type). The
+    // writer takes the topic's limits (its own QoS leaves them unset).
     let t = node.create_topic(&n, MessageTypeName::new(pkg, ty), &q).map_err(|e| anyhow!("topic {name}: {e:?}"))?;
-    node.create_publisher::<M>(&t, Some(q)).map_err(|e| anyhow!("publisher {name}: {e:?}"))
+    let w = window as i32;
+    let limits = QosPolicyBuilder::new()
+        .resource_limits(policy::ResourceLimits { max_samples: w, max_instances: 1, max_samples_per_instance: w })
+        .build();
+    let dds_qos = QosPolicies::from(&q).modify_by(&limits);
+    let t = participant
+        .create_topic(t.name(), t.get_type().name().to_string(), &dds_qos, TopicKind::NoKey)
+        .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
+    let publisher = node.create_publisher::<M>(&t, Some(q)).map_err(|e| anyhow!("publisher {name}: {e:?}"))?;
+    Ok(Writer { publisher, topic: name.to_string(), window, unsent: AtomicU64::new(0) })
 }
 
 /// How services map onto DDS topics, from `RMW_IMPLEMENTATION` as ROS 2 reads it
@@ -89,8 +214,18 @@ pub fn mapping_for(rmw: &str) -> Result<(ServiceMapping, String), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::mapping_for;
+    use super::{cloud_window, mapping_for, CLOUD_HOLD_BYTES, SEND_WINDOW};
     use ros2_client::ServiceMapping;
+
+    #[test]
+    fn the_cloud_window_holds_at_most_its_bytes_and_at_least_64_clouds() {
+        // 100,000 points of 24 bytes: 2.4 MB a cloud, 111 of them in 256 MiB.
+        assert_eq!(cloud_window(100_000, SEND_WINDOW), 111);
+        assert!(cloud_window(100_000, SEND_WINDOW) * 24 * 100_000 <= CLOUD_HOLD_BYTES);
+        assert_eq!(cloud_window(1_000, SEND_WINDOW), SEND_WINDOW);
+        assert_eq!(cloud_window(10_000_000, SEND_WINDOW), 64);
+        assert_eq!(cloud_window(100_000, 32), 32);
+    }
 
     #[test]
     fn the_service_mapping_follows_rmw_implementation() {

@@ -27,6 +27,7 @@ use anyhow::{anyhow, Context as _};
 use fluidrig_sim::scene::Scene;
 use fluidrig_sim::sim::Simulation;
 use futures::FutureExt;
+use ros2_client::dds::rustdds::DomainParticipant;
 use ros2_client::{Name, Node, NodeName};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -105,6 +106,7 @@ pub fn run(
     let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
     let config = configure(&ros, scene_arg, max_memory)?;
     let (mapping, rmw) = super::dds::service_mapping()?;
+    let send_window = super::dds::send_window()?;
     let scene = Scene::load(&config.scene)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -124,8 +126,10 @@ pub fn run(
         let full = ros.resolve(rel, &node_name);
         Name::parse(&full).map_err(|e| anyhow!("topic or service name `{full}`: {e:?}"))
     };
-    rosout(&mut node)?;
-    let publishers = Publishers::create(&mut node, ctx.domain_participant(), &ros, &node_name, config.best_effort)?;
+    let participant = ctx.domain_participant();
+    rosout(&mut node, &participant)?;
+    let cloud_window = super::dds::cloud_window(config.max_points, send_window);
+    let publishers = Publishers::create(&mut node, participant, &ros, &node_name, config.best_effort, cloud_window)?;
     let servers = Servers::create(&mut node, mapping, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
     let parameter_servers = ParameterServers::create(&mut node, mapping)?;
 
@@ -230,6 +234,9 @@ pub fn run(
         clouds_sent.load(Ordering::Relaxed)
     );
     crate::info!("{}", peers.summary());
+    if let Some(unsent) = super::dds::unsent_summary() {
+        crate::info!("{unsent}");
+    }
     if dds_lost {
         anyhow::bail!("{DDS_LOST}: restart the node");
     }
@@ -297,7 +304,7 @@ struct Peers {
 }
 
 impl Peers {
-    async fn follow(&self, participant: ros2_client::dds::rustdds::DomainParticipant) {
+    async fn follow(&self, participant: DomainParticipant) {
         use futures::StreamExt;
         use ros2_client::dds::rustdds::StatusEvented;
         use ros2_client::dds::rustdds::{DomainParticipantStatusEvent as Event, LostReason};
@@ -331,9 +338,10 @@ impl Peers {
 /// what rcl's does (reliable, transient local, the last 1000), so a tool that joins
 /// late (`ros2 topic echo /rosout`, rqt_console) still gets the startup lines;
 /// ros2-client's own keeps only the last one.
-fn rosout(node: &mut Node) -> anyhow::Result<()> {
-    let writer: ros2_client::Publisher<RosLog> = super::dds::create_publisher(
+fn rosout(node: &mut Node, participant: &DomainParticipant) -> anyhow::Result<()> {
+    let writer: super::dds::Writer<RosLog> = super::dds::create_publisher(
         node,
+        participant,
         "/rosout",
         ("rcl_interfaces", "Log"),
         Qos { reliable: true, transient_local: true, depth: 1000 },
@@ -341,7 +349,7 @@ fn rosout(node: &mut Node) -> anyhow::Result<()> {
     let logger = node.fully_qualified_name().trim_start_matches('/').replace('/', ".");
     crate::log::set_sink(move |level, line| {
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
-        let _ = writer.publish(RosLog {
+        writer.publish_quietly(RosLog {
             stamp: crate::msgs::cloud::Time::from_nanos(now.as_nanos() as u64),
             level: level as u8,
             name: logger.clone(),

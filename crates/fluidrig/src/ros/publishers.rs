@@ -5,7 +5,7 @@
 //! and each probe on `probes/NAME`, both only while someone subscribes.
 
 use super::args::RosArgs;
-use super::dds::create_publisher;
+use super::dds::{create_publisher, create_publisher_with_window, Writer};
 use crate::app::Frame;
 use crate::app::ProbeBatch;
 use crate::msgs::cloud::{PointCloud2, Time};
@@ -17,10 +17,10 @@ use crate::msgs::{
     WrenchStamped,
 };
 use ros2_client::dds::rustdds::DomainParticipant;
-use ros2_client::{Node, Publisher};
+use ros2_client::Node;
 use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// How often the set of topics with subscribers is read again: a new subscriber gets
@@ -29,9 +29,9 @@ pub const SUBSCRIBERS_EVERY: Duration = Duration::from_millis(250);
 
 /// The topics of one URDF entity, and the URDF last sent.
 struct EntityTopics {
-    description: Publisher<StringMsg>,
+    description: Writer<StringMsg>,
     /// Made at the entity's first joint state (a URDF with moving joints).
-    joint_states: Option<Publisher<JointState>>,
+    joint_states: Option<Writer<JointState>>,
     sent: String,
 }
 
@@ -45,10 +45,10 @@ pub const ENTITY_TOPICS_MAX: usize = 64;
 
 /// A probe's publisher, typed by its kind ([`crate::msgs::probes`]).
 enum ProbePublisher {
-    Pressure(Publisher<FluidPressure>),
-    Length(Publisher<Float64>),
-    Body(Publisher<Odometry>),
-    Stats(Publisher<DiagnosticArray>),
+    Pressure(Writer<FluidPressure>),
+    Length(Writer<Float64>),
+    Body(Writer<Odometry>),
+    Stats(Writer<DiagnosticArray>),
 }
 
 /// A topic made on demand: its publisher and resolved name (to ask DDS discovery
@@ -60,24 +60,22 @@ struct Outlet<P> {
 
 /// The publishers of the node's topics.
 pub struct Publishers {
-    cloud: Publisher<PointCloud2>,
-    poses: Publisher<PoseArray>,
-    tf: Publisher<TfMessage>,
-    tf_static: Publisher<TfMessage>,
-    clock: Publisher<Clock>,
+    cloud: Writer<PointCloud2>,
+    poses: Writer<PoseArray>,
+    tf: Writer<TfMessage>,
+    tf_static: Writer<TfMessage>,
+    clock: Writer<Clock>,
     /// The cloud's topic, resolved: whether it has subscribers is read from DDS
     /// discovery (the node runs no ros2-client spinner to count matched readers).
     cloud_topic: String,
-    /// Clouds the writer would not take (a reliable subscriber that stopped reading).
-    cloud_failures: AtomicU64,
     /// Per URDF entity, its own topics (made on the entity's first frame, dropped with it).
     entities: RefCell<HashMap<String, EntityTopics>>,
     /// `fluid/wrench`: one message per body (its TF frame in the header) per frame.
-    wrench: Outlet<Publisher<WrenchStamped>>,
+    wrench: Outlet<Writer<WrenchStamped>>,
     /// `markers`: the tank and the bodies' shapes, every frame while subscribed.
-    markers: Outlet<Publisher<MarkerArray>>,
+    markers: Outlet<Writer<MarkerArray>>,
     /// `real_time_factor`: simulated over wall seconds, every wall second of play.
-    rtf: Publisher<Float64>,
+    rtf: Writer<Float64>,
     /// Whether the entity topic limit was reported.
     entity_cap_said: std::cell::Cell<bool>,
     /// Per probe (by name), its topic, made at its first sample.
@@ -104,32 +102,39 @@ impl Publishers {
         ros: &RosArgs,
         node_name: &str,
         best_effort: bool,
+        cloud_window: usize,
     ) -> anyhow::Result<Publishers> {
         let make = |t: Topic| -> (String, (&'static str, &'static str), Qos) {
             (ros.resolve(t.name(), node_name), t.type_parts(), t.qos(best_effort))
         };
         let (cloud_topic, ty, q) = make(Topic::Cloud);
-        let cloud = create_publisher(node, &cloud_topic, ty, q)?;
+        let p = &participant;
+        let cloud = create_publisher_with_window(node, p, &cloud_topic, ty, q, cloud_window)?;
         let (n, ty, q) = make(Topic::Poses);
-        let poses = create_publisher(node, &n, ty, q)?;
+        let poses = create_publisher(node, p, &n, ty, q)?;
         let (n, ty, q) = make(Topic::Tf);
-        let tf = create_publisher(node, &n, ty, q)?;
+        let tf = create_publisher(node, p, &n, ty, q)?;
         let (n, ty, q) = make(Topic::TfStatic);
-        let tf_static = create_publisher(node, &n, ty, q)?;
+        let tf_static = create_publisher(node, p, &n, ty, q)?;
         let (n, ty, q) = make(Topic::Clock);
-        let clock = create_publisher(node, &n, ty, q)?;
+        let clock = create_publisher(node, p, &n, ty, q)?;
         let topic = ros.resolve("markers", node_name);
         let markers = Outlet {
-            publisher: create_publisher(node, &topic, ("visualization_msgs", "MarkerArray"), Qos::DEFAULT)?,
+            publisher: create_publisher(node, p, &topic, ("visualization_msgs", "MarkerArray"), Qos::DEFAULT)?,
             topic,
         };
         let topic = ros.resolve("fluid/wrench", node_name);
         let wrench = Outlet {
-            publisher: create_publisher(node, &topic, ("geometry_msgs", "WrenchStamped"), Qos::DEFAULT)?,
+            publisher: create_publisher(node, p, &topic, ("geometry_msgs", "WrenchStamped"), Qos::DEFAULT)?,
             topic,
         };
-        let rtf =
-            create_publisher(node, &ros.resolve("real_time_factor", node_name), ("std_msgs", "Float64"), Qos::DEFAULT)?;
+        let rtf = create_publisher(
+            node,
+            p,
+            &ros.resolve("real_time_factor", node_name),
+            ("std_msgs", "Float64"),
+            Qos::DEFAULT,
+        )?;
         Ok(Publishers {
             rtf,
             cloud,
@@ -138,7 +143,6 @@ impl Publishers {
             tf_static,
             clock,
             cloud_topic,
-            cloud_failures: AtomicU64::new(0),
             entities: RefCell::default(),
             wrench,
             markers,
@@ -162,49 +166,45 @@ impl Publishers {
             FrameMessages::of(&f.snapshot, subscribed.then_some(&f.layout), &f.layout.frame_id, f.bodies_changed);
         let mut sent = 0;
         for c in std::mem::take(&mut m.clouds) {
-            match self.cloud.publish(c) {
-                Ok(()) => sent += 1,
-                Err(e) => {
-                    // Said without the message (a cloud's bytes), and not for every one:
-                    // the first, then each time the count doubles.
-                    let n = self.cloud_failures.fetch_add(1, Ordering::Relaxed) + 1;
-                    if n.is_power_of_two() {
-                        crate::warn!("fluid/particles: a cloud was not sent ({e}); {n} so far");
-                    }
-                }
-            }
+            sent += u64::from(self.cloud.publish(c));
         }
-        let _ = self.poses.publish(m.poses);
+        self.poses.publish(m.poses);
         let stamp = self.stamp(m.clock.clock);
         if let Some(mut tf) = m.tf {
             for t in &mut tf.transforms {
                 t.header.stamp = stamp;
             }
-            let _ = self.tf.publish(tf);
+            self.tf.publish(tf);
         }
         if let Some(tf) = m.tf_static {
-            let _ = self.tf_static.publish(tf);
+            self.tf_static.publish(tf);
         }
         if f.bodies_changed {
             self.update_entities(node, &m.descriptions);
         }
         self.publish_wrenches(f, stamp);
         if self.subscribed(&self.markers.topic) {
-            let _ = self.markers.publisher.publish(markers(&f.snapshot, &f.layout.frame_id));
+            self.markers.publisher.publish(markers(&f.snapshot, &f.layout.frame_id));
         }
         let mut entities = self.entities.borrow_mut();
         for (entity, mut js) in m.joint_states {
             let Some(t) = entities.get_mut(&entity) else { continue };
             if t.joint_states.is_none() {
                 let topic = self.ros.resolve(&format!("{entity}/joint_states"), &self.node_name);
-                match create_publisher(&mut node.borrow_mut(), &topic, ("sensor_msgs", "JointState"), Qos::DEFAULT) {
+                match create_publisher(
+                    &mut node.borrow_mut(),
+                    &self.participant,
+                    &topic,
+                    ("sensor_msgs", "JointState"),
+                    Qos::DEFAULT,
+                ) {
                     Ok(p) => t.joint_states = Some(p),
                     Err(e) => crate::warn!("entity `{entity}`: no joint_states topic: {e}"),
                 }
             }
             if let Some(p) = &t.joint_states {
                 js.header.stamp = stamp;
-                let _ = p.publish(js);
+                p.publish(js);
             }
         }
         sent
@@ -243,7 +243,13 @@ impl Publishers {
                 // As robot_state_publisher offers it: latched for late subscribers
                 // (rviz2's RobotModel).
                 let latched = Qos { reliable: true, transient_local: true, depth: 1 };
-                match create_publisher(&mut node.borrow_mut(), &topic, ("std_msgs", "String"), latched) {
+                match create_publisher(
+                    &mut node.borrow_mut(),
+                    &self.participant,
+                    &topic,
+                    ("std_msgs", "String"),
+                    latched,
+                ) {
                     Ok(description) => {
                         entities.insert(
                             name.clone(),
@@ -258,7 +264,7 @@ impl Publishers {
             }
             if let Some(t) = entities.get_mut(name) {
                 if &t.sent != text {
-                    let _ = t.description.publish(StringMsg { data: text.clone() });
+                    t.description.publish(StringMsg { data: text.clone() });
                     t.sent = text.clone();
                 }
             }
@@ -271,7 +277,7 @@ impl Publishers {
             return;
         }
         for b in &f.snapshot.bodies {
-            let _ = self.wrench.publisher.publish(fluid_wrench(b, stamp));
+            self.wrench.publisher.publish(fluid_wrench(b, stamp));
         }
     }
 
@@ -285,10 +291,16 @@ impl Publishers {
                 let ty = probe_type(&probe);
                 let n = &mut node.borrow_mut();
                 let made = match ty.1 {
-                    "FluidPressure" => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Pressure),
-                    "Float64" => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Length),
-                    "Odometry" => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Body),
-                    _ => create_publisher(n, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Stats),
+                    "FluidPressure" => {
+                        create_publisher(n, &self.participant, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Pressure)
+                    }
+                    "Float64" => {
+                        create_publisher(n, &self.participant, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Length)
+                    }
+                    "Odometry" => {
+                        create_publisher(n, &self.participant, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Body)
+                    }
+                    _ => create_publisher(n, &self.participant, &topic, ty, Qos::DEFAULT).map(ProbePublisher::Stats),
                 };
                 match made {
                     Ok(publisher) => {
@@ -305,10 +317,10 @@ impl Publishers {
                 continue;
             }
             let _ = match (&o.publisher, probe_message(&probe, t, &value, world_frame)) {
-                (ProbePublisher::Pressure(p), ProbeMessage::Pressure(m)) => p.publish(m).is_ok(),
-                (ProbePublisher::Length(p), ProbeMessage::Length(m)) => p.publish(m).is_ok(),
-                (ProbePublisher::Body(p), ProbeMessage::Body(m)) => p.publish(m).is_ok(),
-                (ProbePublisher::Stats(p), ProbeMessage::Stats(m)) => p.publish(m).is_ok(),
+                (ProbePublisher::Pressure(p), ProbeMessage::Pressure(m)) => p.publish(m),
+                (ProbePublisher::Length(p), ProbeMessage::Length(m)) => p.publish(m),
+                (ProbePublisher::Body(p), ProbeMessage::Body(m)) => p.publish(m),
+                (ProbePublisher::Stats(p), ProbeMessage::Stats(m)) => p.publish(m),
                 // A scene set while running reused a probe's name with another kind.
                 _ => false,
             };
@@ -334,11 +346,11 @@ impl Publishers {
 
     /// Publishes a real-time factor on `real_time_factor`.
     pub fn publish_rtf(&self, rtf: f64) {
-        let _ = self.rtf.publish(Float64 { data: rtf });
+        self.rtf.publish(Float64 { data: rtf });
     }
 
     /// Publishes simulated time `t` on `/clock`.
     pub fn publish_clock(&self, t: f64) {
-        let _ = self.clock.publish(Clock { clock: Time::from_secs(t) });
+        self.clock.publish(Clock { clock: Time::from_secs(t) });
     }
 }

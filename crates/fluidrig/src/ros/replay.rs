@@ -10,13 +10,13 @@
 //! --loop` does). A file cut short (a killed recording) plays up to its last whole chunk.
 
 use super::args::RosArgs;
-use super::dds::create_publisher;
+use super::dds::{create_publisher, Writer};
 use crate::error::input_error;
 use crate::msgs::topics::{Qos, Topic};
 use crate::msgs::Clock;
 use crate::record::read::{channel_qos, messages, BagMetadata};
 use anyhow::{anyhow, Context as _};
-use ros2_client::{NodeName, NodeOptions, Publisher};
+use ros2_client::{NodeName, NodeOptions};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -63,7 +63,7 @@ struct ChannelInfo {
 
 /// One topic's publisher.
 struct Outlet {
-    publisher: Publisher<RawCdr>,
+    publisher: Writer<RawCdr>,
     transient_local: bool,
 }
 
@@ -138,6 +138,7 @@ fn scan(maps: &[(PathBuf, memmap2::Mmap)]) -> Scan {
 /// encoding or type naming are skipped with a warning).
 fn outlets(
     node: &mut ros2_client::Node,
+    participant: &ros2_client::dds::rustdds::DomainParticipant,
     scan: &Scan,
     meta: &BagMetadata,
     resolve: impl Fn(&str) -> String,
@@ -159,7 +160,7 @@ fn outlets(
         // metadata.yaml's QoS, else the channel's (a lone .mcap), else rclpy's default.
         let qos =
             meta.topics.iter().find(|t| &t.name == topic).and_then(|t| t.qos).or(*channel_qos).unwrap_or(Qos::DEFAULT);
-        let publisher = create_publisher(node, &resolve(topic), (pkg, name), qos)?;
+        let publisher = create_publisher(node, participant, &resolve(topic), (pkg, name), qos)?;
         outlets.insert(topic.clone(), Outlet { publisher, transient_local: qos.transient_local });
     }
     Ok(outlets)
@@ -188,13 +189,14 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
         let total = scan.total;
         eprintln!("fluidrig: warning: the recording ends early ({t}); replaying the {total} whole messages before");
     }
-    let outlets = outlets(&mut node, &scan, &meta, |t| ros.resolve(t, &node_name))?;
+    let participant = ctx.domain_participant();
+    let outlets = outlets(&mut node, &participant, &scan, &meta, |t| ros.resolve(t, &node_name))?;
     let clock = if outlets.contains_key("/clock") {
         None
     } else {
         let clock = Topic::Clock;
         let name = ros.resolve(clock.name(), &node_name);
-        Some(create_publisher::<Clock>(&mut node, &name, clock.type_parts(), clock.qos(false))?)
+        Some(create_publisher::<Clock>(&mut node, &participant, &name, clock.type_parts(), clock.qos(false))?)
     };
     // No ros2-client spinner: it would add a `builtin_interfaces/Time` reader to `/clock`
     // (see `super::spin`); the replaying node serves no parameters.
@@ -222,6 +224,9 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
     // Reliable subscribers get the last messages before the writers go away.
     std::thread::sleep(Duration::from_millis(500));
     eprintln!("fluidrig: replay done: {sent} messages published");
+    if let Some(unsent) = super::dds::unsent_summary() {
+        eprintln!("fluidrig: {unsent}");
+    }
     Ok(())
 }
 
@@ -231,19 +236,18 @@ pub fn replay(path: &Path, opts: &ReplayOptions, ros_args: &[String]) -> anyhow:
 fn play(
     maps: &[(PathBuf, memmap2::Mmap)],
     outlets: &BTreeMap<String, Outlet>,
-    clock: Option<&Publisher<Clock>>,
+    clock: Option<&Writer<Clock>>,
     opts: &ReplayOptions,
     first: u64,
     stop: &AtomicBool,
 ) -> anyhow::Result<u64> {
     let from = first.saturating_add((opts.start_s * 1e9).round() as u64);
-    let publish = |topic: &str, data: &[u8]| -> anyhow::Result<()> {
-        let Some(o) = outlets.get(topic) else { return Ok(()) };
+    // Whether the message went out (one not sent is counted by its writer).
+    let publish = |topic: &str, data: &[u8]| -> anyhow::Result<bool> {
+        let Some(o) = outlets.get(topic) else { return Ok(false) };
         // Bytes 0-1: representation (CDR_LE is 00 01); the writer adds its own header.
         match data.get(..4) {
-            Some([0, 1, _, _]) => {
-                o.publisher.publish(RawCdr(data[4..].to_vec())).map_err(|e| anyhow!("{topic}: {e:?}"))
-            }
+            Some([0, 1, _, _]) => Ok(o.publisher.publish(RawCdr(data[4..].to_vec()))),
             _ => Err(anyhow!("{topic}: not little-endian CDR; replay passes CDR_LE through only")),
         }
     };
@@ -260,8 +264,7 @@ fn play(
                 }
             }
             for (topic, data) in &latest {
-                publish(topic, data)?;
-                sent += 1;
+                sent += u64::from(publish(topic, data)?);
             }
         }
         let wall0 = Instant::now();
@@ -277,14 +280,14 @@ fn play(
                 }
                 if let Some(c) = clock {
                     if last_clock != Some(m.log_time) {
-                        let _ = c.publish(Clock { clock: crate::msgs::cloud::Time::from_nanos(m.log_time) });
+                        c.publish(Clock { clock: crate::msgs::cloud::Time::from_nanos(m.log_time) });
                         last_clock = Some(m.log_time);
                     }
                 }
-                if let Err(e) = publish(&m.channel.topic, &m.data) {
-                    eprintln!("fluidrig: warning: {e}");
+                match publish(&m.channel.topic, &m.data) {
+                    Ok(went) => sent += u64::from(went),
+                    Err(e) => eprintln!("fluidrig: warning: {e}"),
                 }
-                sent += 1;
             }
         }
         if !opts.looping {
