@@ -71,10 +71,15 @@ fn hydrostatic(method: Method) {
     // 7.5 to 40 mm up: the settled surface stands a little above the block's top, while
     // the floor carries the column's weight); here 0.12 % (WCSPH; 3.9 % with the mirrored
     // boundary) and 5.2 % (DFSPH).
-    // Closer to the floor the samples carry less than their share of the corner's load
-    // and the sensor reads low (README, "Loads").
     near("floor sensor", probe(&series, "floor_sensor"), expect_floor, 0.04);
     near("corner sensor", probe(&series, "corner_sensor"), rho0 * g * (depth - 0.0075), 0.06);
+    // 1.5 mm (0.3 spacings) above the floor, in the corner: there a wall sample's Akinci
+    // volume is shrunk by the floor's samples, and so its load, which the sensor
+    // corrects by the sample's own sheet's share (`FluidWorld::sensor_pressure`).
+    // Measured: every sample within 7.9 % (WCSPH) and 7.8 % (DFSPH) of rho0 g (H - z),
+    // -29 % and -27 % without the correction: 13 %, the part left in the corner plus
+    // the 4 % of a one-spacing window's noise (above).
+    near("edge sensor", probe(&series, "edge_sensor"), rho0 * g * (depth - 0.0015), 0.13);
     // The particles' pressure extrapolated to the floor: both solvers' boundaries take
     // the particle's pressure once (`boundary_pressure: 1`, the density's own
     // gradient), so the particles touching the floor carry about twice the pressure

@@ -43,6 +43,11 @@ probes:
     point_m: [0.1, 0.025, 0.0075]
     diameter_m: 0.004
     rate_hz: 50
+  - name: edge_sensor               # and 1.5 mm (0.3 spacings) above the floor: the corner
+    kind: pressure_sensor
+    point_m: [0.1, 0.025, 0.0015]
+    diameter_m: 0.004
+    rate_hz: 50
   - name: floor_pressure            # the particles' pressure extrapolated to the floor
     kind: pressure
     point_m: [0.05, 0.025, 0.0]

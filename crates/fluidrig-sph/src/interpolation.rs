@@ -165,17 +165,28 @@ impl FluidWorld {
     ///   for a sensor next to it) are left out, and the sum of weights is the window's
     ///   part on the surface (Shepard), so a face at an edge reads the mean of its own
     ///   samples, not a fraction of it.
-    /// - Limit: next to a concave edge the boundary's samples carry less than their
-    ///   share of the load (Akinci's volumes are smaller there, and the fluid in the
-    ///   corner leans on both surfaces). A still tank's side wall read 42 % low 0.3
-    ///   spacings above the floor, 30 % low at 0.8 and within 2 % from 1.5 spacings up;
-    ///   the fluid's own pressure ([`Self::pressure_at`]) is right there under WCSPH.
+    /// - Next to a tank's concave edge (a wall's face near the floor) a sample's
+    ///   Akinci volume V_k = 1 / sum_l W_kl counts the samples of the surface across,
+    ///   and of its own sheet beyond the edge, so it is smaller than on the open wall,
+    ///   and with it the load the sample takes (Psi_k = rho0 V_k scales every pair
+    ///   force): the fluid in the corner leans on both surfaces. The load of a tank
+    ///   wall's sample is divided by its own sheet's share of that sum (the samples
+    ///   within the face's surface; 1 on the open wall), the load it would take with the
+    ///   volume its area has there. Measured in the settled `hydrostatic` tank (r =
+    ///   2.5 mm, a side wall's face 0.15 to 0.8 spacings above the floor, against rho0 g
+    ///   (H - z) with H from the floor's load): WCSPH -30, -29, -25, -19 % without it,
+    ///   -9, -8, -6, -4 % with it; DFSPH -28, -27, -23, -16 % and -6, -5, -3, -1 %; from
+    ///   1.5 spacings up the reading is unchanged (-0.2 % and +3.4 %). What is left near
+    ///   the floor is the corner's fluid itself. A body's faces are read as they are.
     pub fn sensor_pressure(&self, s: &SensorDisc) -> f64 {
         let b = &self.boundary;
         let n = s.normal;
         let spacing = s.spacing;
         let window = s.radius.max(spacing);
         let area_reach = 2.0 * spacing;
+        // A window sample's own-sheet neighbours, for its share below.
+        let h = self.kernel.support();
+        let reach = area_reach.max(h);
         // (sample, its foot's offset from the centre on the face's plane, distance)
         // for the face's sheet near the window.
         let foot = |kk: usize| -> Option<(usize, Vec3, Real)> {
@@ -196,7 +207,7 @@ impl FluidWorld {
                 }
             }
             let r = t.norm();
-            (r < window + area_reach).then_some((kk, t, r))
+            (r < window + reach).then_some((kk, t, r))
         };
         let near: Vec<(usize, Vec3, Real)> = (0..b.x.len()).into_par_iter().filter_map(foot).collect();
         let (mut load, mut area) = (0.0f64, 0.0f64);
@@ -207,7 +218,23 @@ impl FluidWorld {
             }
             let density: Real =
                 near.iter().map(|&(_, u, _)| disc_kernel((u - t).norm() / area_reach, area_reach)).sum();
-            load += w * self.sample_load(kk, n);
+            let share = if s.owner == STATIC {
+                let own: Real = near
+                    .iter()
+                    .map(|&(l, _, _)| {
+                        let r = (b.x[l] - b.x[kk]).norm();
+                        if r < h {
+                            self.kernel.w(r)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum();
+                (own * b.psi[kk] / self.params.rho0).min(1.0)
+            } else {
+                1.0
+            };
+            load += w * self.sample_load(kk, n) / share as f64;
             area += w / density as f64;
         }
         if area > 0.0 {
