@@ -44,7 +44,7 @@ fn a_node_stopped_for_a_moment_exits_rather_than_going_deaf() {
 /// participant's lease runs) fills the node's send windows: the node must drop and
 /// count what its writers cannot take and go on answering services, not wait on the
 /// thread that serves them (it went deaf 68 s into such a stall at the default window).
-/// tests/ros/stall_test.sh, with a window of 64 messages.
+/// tests/ros/stall_test.sh, with a window of 16 messages.
 #[test]
 fn a_subscriber_that_stops_acknowledging_never_stops_the_services() {
     let venv = ros_venv();

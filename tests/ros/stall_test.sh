@@ -6,10 +6,10 @@
 # write past the writer's send window used to wait 100 ms on the one thread that also
 # serves every service (at the default window of 8,192 the node went deaf 68 s into a
 # stall). The node now drops and counts what its writers cannot take. With a window of
-# 64 messages (FLUIDRIG_SEND_WINDOW) the windows fill within a second of the stop, so a
-# few seconds test it; the node must answer every call during the stall and after the
-# stopped subscriber was killed, and say what it did not send. Runs inside
-# tests/ros/in_netns.sh.
+# 16 messages (FLUIDRIG_SEND_WINDOW) /clock's window fills within 2 s of the stop even
+# with the physics at a tenth of real time (10 ticks a second), so a few seconds test it;
+# the node must answer every call during the stall and after the stopped subscriber was
+# killed, and say what it did not send. Runs inside tests/ros/in_netns.sh.
 #   tests/ros/stall_test.sh FLUIDRIG VENV SCENE SECONDS
 set -euo pipefail
 BIN=$1 VENV=$2 SCENE=$3 SECONDS_STALLED=$4
@@ -20,7 +20,7 @@ source tests/ros/lib.sh
 source "$VENV/env.sh"
 export FLUIDRIG_LOOPBACK_ONLY=1
 LOG=$(mktemp -d)
-FLUIDRIG_SEND_WINDOW=64 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
+FLUIDRIG_SEND_WINDOW=16 "$BIN" run "$SCENE" > "$LOG/node.log" 2>&1 &
 N=$!
 trap 'kill -9 "$N" 2>/dev/null || true' EXIT
 wait_for "$LOG/node.log" "on ROS domain" 10
@@ -40,7 +40,7 @@ stalled = [c for c in w["calls"] if c[0] == "stalled"]
 assert stalled, "no call was made while the subscriber was stopped"
 print(f"ok: all {len(w['calls'])} calls answered, {len(stalled)} of them while the subscriber was stopped")
 PYEOF
-grep -q "/clock: 1 message(s) not sent so far: a reliable subscriber has not acknowledged the last 64" "$LOG/node.log" ||
+grep -q "/clock: 1 message(s) not sent so far: a reliable subscriber has not acknowledged the last 16" "$LOG/node.log" ||
     { echo "stall_test.sh: the node did not say that /clock messages went unsent"; exit 1; }
 grep -q "messages not sent because a subscriber did not acknowledge them (.*/clock [0-9]" "$LOG/node.log" ||
     { echo "stall_test.sh: no count of unsent messages at shutdown"; exit 1; }
