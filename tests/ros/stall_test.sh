@@ -42,7 +42,7 @@ print(f"ok: all {len(w['calls'])} calls answered, {len(stalled)} of them while t
 PYEOF
 grep -q "/clock: 1 message(s) not sent so far: a reliable subscriber has not acknowledged the last 16" "$LOG/node.log" ||
     { echo "stall_test.sh: the node did not say that /clock messages went unsent"; exit 1; }
-grep -q "messages not sent because a subscriber did not acknowledge them (.*/clock [0-9]" "$LOG/node.log" ||
+grep -q "messages not sent (.*/clock [0-9]" "$LOG/node.log" ||
     { echo "stall_test.sh: no count of unsent messages at shutdown"; exit 1; }
 echo "ok: the node said what it did not send"
 echo "stall_test.sh: all checks passed"

@@ -135,13 +135,17 @@ impl<M: serde::Serialize> Writer<M> {
 /// Messages not sent, by topic, over the process's life.
 static UNSENT: Mutex<BTreeMap<String, u64>> = Mutex::new(BTreeMap::new());
 
-/// "N messages not sent (topic n, ...)", or None when every message went out.
+/// "N messages not sent (topic n, ...): ...", or None when every message went out.
 pub fn unsent_summary() -> Option<String> {
     let all = UNSENT.lock().ok()?;
     let total: u64 = all.values().sum();
     (total > 0).then(|| {
         let by: Vec<String> = all.iter().map(|(t, n)| format!("{t} {n}")).collect();
-        format!("{total} messages not sent because a subscriber did not acknowledge them ({})", by.join(", "))
+        format!(
+            "{total} messages not sent ({}): a topic's send window was full (a subscriber not acknowledging) \
+             or the write failed (said above)",
+            by.join(", ")
+        )
     })
 }
 
@@ -166,7 +170,7 @@ pub fn create_publisher_with_window<M: serde::Serialize>(
     qos: Qos,
     window: usize,
 ) -> anyhow::Result<Writer<M>> {
-    let n = Name::parse(name).map_err(|e| anyhow!("topic `{name}`: {e:?}"))?;
+    let n = Name::parse(name).map_err(|e| anyhow!("topic name `{name}`: {e:?}"))?;
     let q = qos_profile(&qos);
     // ros2-client's profile has no resource limits, which set RustDDS's send window: the
     // topic is made again on the participant with them (same DDS name and type). The
