@@ -132,22 +132,17 @@ def stalled_subscriber(a):
     reads on until its parent stops it (SIGSTOP) and kills it."""
     rclpy.init()
     node = Node("fluidrig_stalled_subscriber")
-    got = {"clock": 0, "cloud": 0}
-    def count(k):
-        def f(_m):
-            got[k] += 1
-        return f
+    clouds = []
     reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(Clock, "/clock", count("clock"), reliable)
-    node.create_subscription(PointCloud2, "/fluid/particles", count("cloud"), reliable)
+    node.create_subscription(Clock, "/clock", lambda _m: None, reliable)
+    node.create_subscription(PointCloud2, "/fluid/particles", lambda _m: clouds.append(1), reliable)
     node.create_subscription(TFMessage, "/tf", lambda _m: None, reliable)
     node.create_subscription(PoseArray, "/rigid/poses", lambda _m: None, reliable)
-    said = False
+    while not clouds:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print("ready", flush=True)
     while True:
         rclpy.spin_once(node, timeout_sec=0.05)
-        if not said and got["cloud"]:
-            print("ready", flush=True)
-            said = True
 
 
 def stall(a):

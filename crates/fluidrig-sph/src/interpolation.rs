@@ -216,24 +216,20 @@ impl FluidWorld {
             if w == 0.0 {
                 continue;
             }
-            let density: Real =
-                near.iter().map(|&(_, u, _)| disc_kernel((u - t).norm() / area_reach, area_reach)).sum();
-            let share = if s.owner == STATIC {
-                let own: Real = near
-                    .iter()
-                    .map(|&(l, _, _)| {
-                        let r = (b.x[l] - b.x[kk]).norm();
-                        if r < h {
-                            self.kernel.w(r)
-                        } else {
-                            0.0
-                        }
-                    })
-                    .sum();
-                (own * b.psi[kk] / self.params.rho0).min(1.0)
-            } else {
-                1.0
-            };
+            // In one pass over the sheet: its 2D sample density about the sample, and the
+            // sheet's part of the sample's Akinci sum (for a tank wall's share, below).
+            let wall = s.owner == STATIC;
+            let (mut density, mut own): (Real, Real) = (0.0, 0.0);
+            for &(l, u, _) in &near {
+                density += disc_kernel((u - t).norm() / area_reach, area_reach);
+                if wall {
+                    let r = (b.x[l] - b.x[kk]).norm();
+                    if r < h {
+                        own += self.kernel.w(r);
+                    }
+                }
+            }
+            let share = if wall { (own * b.psi[kk] / self.params.rho0).min(1.0) } else { 1.0 };
             load += w * self.sample_load(kk, n) / share as f64;
             area += w / density as f64;
         }

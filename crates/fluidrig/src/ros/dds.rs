@@ -9,7 +9,6 @@ use ros2_client::dds::rustdds::{
 };
 use ros2_client::{Context, MessageTypeName, Name, Publisher, ServiceMapping, WriteError};
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// The ros2-client profile of a publisher's QoS.
@@ -93,7 +92,6 @@ pub struct Writer<M: serde::Serialize> {
     publisher: Publisher<M>,
     topic: String,
     window: usize,
-    unsent: AtomicU64,
 }
 
 impl<M: serde::Serialize> Writer<M> {
@@ -112,10 +110,13 @@ impl<M: serde::Serialize> Writer<M> {
             Ok(()) => return true,
             Err(e) => e,
         };
-        let n = self.unsent.fetch_add(1, Ordering::Relaxed) + 1;
-        if let Ok(mut all) = UNSENT.lock() {
-            *all.entry(self.topic.clone()).or_default() += 1;
-        }
+        // The topic's count so far (a poisoned lock still counts: it only guards a map).
+        let n = {
+            let mut all = UNSENT.lock().unwrap_or_else(|e| e.into_inner());
+            let n = all.entry(self.topic.clone()).or_default();
+            *n += 1;
+            *n
+        };
         if say && n.is_power_of_two() {
             // Said without the message (a cloud's bytes).
             match e {
@@ -132,12 +133,12 @@ impl<M: serde::Serialize> Writer<M> {
     }
 }
 
-/// Messages not sent, by topic, over the process's life.
+/// Messages not sent, by topic, over the process's life (one writer a topic name).
 static UNSENT: Mutex<BTreeMap<String, u64>> = Mutex::new(BTreeMap::new());
 
 /// "N messages not sent (topic n, ...): ...", or None when every message went out.
 pub fn unsent_summary() -> Option<String> {
-    let all = UNSENT.lock().ok()?;
+    let all = UNSENT.lock().unwrap_or_else(|e| e.into_inner());
     let total: u64 = all.values().sum();
     (total > 0).then(|| {
         let by: Vec<String> = all.iter().map(|(t, n)| format!("{t} {n}")).collect();
@@ -185,7 +186,7 @@ pub fn create_publisher_with_window<M: serde::Serialize>(
         .create_topic(t.name(), t.get_type().name().to_string(), &dds_qos, TopicKind::NoKey)
         .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
     let publisher = node.create_publisher::<M>(&t, Some(q)).map_err(|e| anyhow!("publisher {name}: {e:?}"))?;
-    Ok(Writer { publisher, topic: name.to_string(), window, unsent: AtomicU64::new(0) })
+    Ok(Writer { publisher, topic: name.to_string(), window })
 }
 
 /// How services map onto DDS topics, from `RMW_IMPLEMENTATION` as ROS 2 reads it
