@@ -227,13 +227,29 @@ def main_full(c, n_fluid, dt):
     clock_set = set(round(x, 9) for x in clocks)
     matched = sum(round(s, 9) in clock_set for s in cloud_stamps)
     check(matched >= len(cloud_stamps) - 2, f"cloud stamps are /clock times ({matched} of {len(cloud_stamps)})")
-    # /clock ticks 100 times a simulated second (clock_rate), so a sim-time timer at
-    # 50 Hz fires 50 times a simulated second; 10 % allows a missed or late tick at the
-    # ends of a 1 s window.
+    # A 50 Hz timer on simulated time (use_sim_time): it reads the time from /clock and
+    # fires once per 0.02 s of it. rclpy takes /clock best effort with a history of 1
+    # (rclpy/time_source.py), so when its executor falls behind (a busy machine) the
+    # clock it reads jumps by several ticks and the timer skips the periods jumped over
+    # (rcl moves its next call past the time read): measured 30.6 to 50 firings a
+    # simulated second from run to run. So: every firing is at a simulated time (within
+    # 0.5 s of the /clock values this client received, whose own reader may lag the
+    # timer's; not the wall clock's); never more than one per period (+3: a firing is
+    # stamped when its callback runs, a tick or two into its period, so the window's
+    # first may be late); and at least 40 % of the periods. A timer on the wall clock,
+    # or one that never sees /clock advance, fails one of the three.
     window = c.wait_for("1 simulated second of sim-time timer firings",
                         lambda: (lambda f: f if len(f) > 2 and f[-1] - f[0] >= 1.0 else None)(c.timer_fired()), timeout=90.0)
-    rate = (len(window) - 1) / (window[-1] - window[0])
-    check(abs(rate - 50.0) <= 5.0, f"a 50 Hz sim-time timer fires {rate:.1f} times a simulated second ({len(window)} firings)")
+    with c.lock:
+        seen = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in c.clock]
+    span = window[-1] - window[0]
+    periods = span / 0.02
+    check(min(seen) - 0.5 <= window[0] and window[-1] <= max(seen) + 0.5,
+          f"the sim-time timer fires at simulated times ({window[0]:.3f}..{window[-1]:.3f} s; "
+          f"/clock read {min(seen):.3f}..{max(seen):.3f} s)")
+    check(0.4 * periods <= len(window) - 1 <= periods + 3,
+          f"a 50 Hz sim-time timer fires {(len(window) - 1) / span:.1f} times a simulated second "
+          f"({len(window)} firings over {span:.3f} s: at most one per period, at least 40 % of them)")
 
     # --- real_time_factor: every wall second of play, simulated over wall seconds; the
     # same ratio as /clock's progress against its arrival times over those seconds
