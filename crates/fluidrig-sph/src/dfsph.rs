@@ -382,7 +382,16 @@ impl Dfsph {
                     if projected {
                         // Projected Jacobi: the pressure may fall again, never below zero.
                         let jacobi = (*sum + omega * s * factor[i] * scale).max(0.0);
-                        let new = if rho > 0.0 { (w_c * (jacobi - *prev) + *prev).max(0.0) } else { jacobi };
+                        // Chebyshev's extrapolation only where the pressure is positive
+                        // before and after: where a projected step would clamp it, the
+                        // clamp of its overshoot at zero left pressure behind where the
+                        // water is expanding (the settled tank's floor load 3.5 % low
+                        // at 0.8); there the step is plain projected Jacobi.
+                        let new = if rho > 0.0 && jacobi > 0.0 && *prev > 0.0 {
+                            (w_c * (jacobi - *prev) + *prev).max(0.0)
+                        } else {
+                            jacobi
+                        };
                         *prev = *sum;
                         *k = new - *sum;
                         *sum = new;
