@@ -28,6 +28,25 @@ pub fn qos_profile(q: &Qos) -> ros2_client::QosProfile {
     }
 }
 
+/// How long a service's reply may wait for room in its writer's send window (the
+/// replies of [`service_qos_profile`]).
+pub const REPLY_WAIT: std::time::Duration = std::time::Duration::from_secs(30);
+
+/// The services' QoS (requests and replies): reliable, keep-last 10, as `rclcpp`'s
+/// services. A reply is written asynchronously (it waits without holding the thread
+/// that serves every other call), so unlike a topic's message it may wait for room in
+/// its send window, up to [`REPLY_WAIT`]: the window counts the replies a client
+/// that matched has not acknowledged, and under a storm of clients that come and go it
+/// was seen full for a moment (the 8,192nd unacknowledged `spawn_entity` reply after 21
+/// rounds of 8 clients), where failing at once lost 15 replies in 28 rounds.
+pub fn service_qos_profile() -> ros2_client::QosProfile {
+    use ros2_client::qos::{Reliability, WhenFull};
+    ros2_client::QosProfile {
+        reliability: Reliability::Reliable { when_full: WhenFull::Wait(REPLY_WAIT) },
+        ..qos_profile(&Qos::DEFAULT)
+    }
+}
+
 /// `ROS_DOMAIN_ID`, 0 when unset.
 pub fn domain_id() -> anyhow::Result<u16> {
     match std::env::var("ROS_DOMAIN_ID") {
@@ -75,12 +94,17 @@ pub fn send_window() -> anyhow::Result<usize> {
 /// participant is gone, which is never for one that announced an infinite lease.
 pub const CLOUD_HOLD_BYTES: usize = 256 << 20;
 
-/// The cloud writer's send window for clouds of up to `max_points` points: what
-/// [`CLOUD_HOLD_BYTES`] holds at 24 bytes a point (every extra field), at least 64
-/// clouds (a frame split into more clouds than the window would lose its last ones when
-/// published faster than acknowledged), at most `window`.
-pub fn cloud_window(max_points: usize, window: usize) -> usize {
-    (CLOUD_HOLD_BYTES / (24 * max_points.max(1))).max(64).min(window)
+/// The cloud writer's send window for cloud messages of up to `points` points (the
+/// node's `max_points`, or its fluid where that is smaller): what [`CLOUD_HOLD_BYTES`]
+/// holds at 24 bytes a point (every extra field), at least 64 clouds (a frame split into
+/// more clouds than the window would lose its last ones when published faster than
+/// acknowledged), at most `window`. A small scene's window is `window` (at 350 points:
+/// 8,192 clouds, 69 MB at most), as every other topic's: sized for 100,000 points
+/// (111 clouds, 4 s at 28 Hz), it was filled while a subscriber joined and left over and
+/// over (a departing participant acknowledges nothing while it is torn down), and then
+/// every subscriber missed clouds (63 of 830 in 10 s of that, 9,264 in a 4-minute storm).
+pub fn cloud_window(points: usize, window: usize) -> usize {
+    (CLOUD_HOLD_BYTES / (24 * points.max(1))).max(64).min(window)
 }
 
 /// A publisher that never waits (see [`qos_profile`]). A message it could not send (its

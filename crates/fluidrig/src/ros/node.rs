@@ -128,9 +128,12 @@ pub fn run(
     };
     let participant = ctx.domain_participant();
     rosout(&mut node, &participant)?;
-    let cloud_window = super::dds::cloud_window(config.max_points, send_window);
+    // A cloud message holds at most max_points points, and at most the scene's fluid
+    // (which only spawned bodies displace; a reset restores it).
+    let cloud_points = config.max_points.min(sim.world.fluid.len());
+    let cloud_window = super::dds::cloud_window(cloud_points, send_window);
     let publishers = Publishers::create(&mut node, participant, &ros, &node_name, config.best_effort, cloud_window)?;
-    let servers = Servers::create(&mut node, mapping, &super::dds::qos_profile(&Qos::DEFAULT), name_of)?;
+    let servers = Servers::create(&mut node, mapping, &super::dds::service_qos_profile(), name_of)?;
     let parameter_servers = ParameterServers::create(&mut node, mapping)?;
 
     // Borrowed mutably only to make an entity's topics, never across an await (one
