@@ -1,8 +1,9 @@
 # Time to solution at about 100,000 particles: a water column 0.6 m long and 0.6 m
 # high across a 2.22 m wide tank 2.4 m long, particles of radius 0.01 m (99,900 of
 # them), released at t = 0 (issue 19's time-to-solution scene). A benchmark, not a
-# test: about 150-240 s of wall time per simulated second on 2 cores depending on the
-# solver (README, "Solvers"). For WCSPH, set `method: wcsph` and `dt_max_s: 1.0e-3`
+# test: 30-240 s of wall time per simulated second on 2 cores depending on the solver,
+# its settings and the machine's speed that day (README, "Solvers"). For WCSPH, set
+# `method: wcsph` and `dt_max_s: 1.0e-3`
 name: dam_break_column_r10
 gravity_m_s2: [0.0, 0.0, -9.81]
 container:
