@@ -9,7 +9,8 @@ use common::{ros_script_in_netns, ros_venv};
 /// deletes above the water, states, steps, resets of the spawned, and bad spawns: a NaN
 /// origin, a 1e7 m box, broken URDF, a step of 10^12), with a subscriber joining and
 /// leaving the cloud: every call answered with its service's code, the bad ones refused
-/// with the standard's, every cloud holding all the fluid. `tests/ros/storm_test.sh`
+/// with the standard's, every cloud holding all the fluid, every message sent (no
+/// send window full: no subscriber here stops acknowledging). `tests/ros/storm_test.sh`
 /// with a MINUTES argument is the soak (README).
 #[test]
 fn node_answers_a_storm_of_calls_and_keeps_its_fluid() {

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Issue 22: the node under a storm of service calls from 8 rclpy clients (and a
 # subscriber joining and leaving), tests/ros/faults_client.py storm; then SIGINT must
-# still end it cleanly. Runs inside tests/ros/in_netns.sh.
+# still end it cleanly, having sent every message. Runs inside tests/ros/in_netns.sh.
 #   tests/ros/storm_test.sh FLUIDRIG VENV SCENE CLIENTS CALLS [MINUTES [SPAWN_AT [CUBE]]]
 # (SPAWN_AT X,Y,Z: where spawns go, above the scene's water; CUBE their size; the
 # defaults suit ros_test_tank). STORM_FLAGS in the environment go to the storm client:
@@ -36,4 +36,11 @@ echo "--- node log (last lines) ---"; tail -20 "$LOG/node.log"
 [ "$rc" = 0 ] || { echo "storm_test.sh: the storm client failed ($rc)"; exit 1; }
 [ "$nrc" = 0 ] || { echo "storm_test.sh: the node exited $nrc after SIGINT"; exit 1; }
 grep -q "shutting down (signal)" "$LOG/node.log" || { echo "storm_test.sh: no clean shutdown"; exit 1; }
+# No subscriber here stops acknowledging, so the node sends every message: a cloud
+# window sized for 100,000 points (111) on this tank lost 122 clouds in one round, to
+# the joining subscriber and the watcher alike.
+if grep -q "messages not sent" "$LOG/node.log"; then
+    echo "storm_test.sh: the node did not send everything: $(grep "messages not sent" "$LOG/node.log")"
+    exit 1
+fi
 echo "storm_test.sh: all checks passed"
