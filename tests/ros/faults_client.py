@@ -13,7 +13,9 @@
         a subscriber joins and leaves the cloud over and over. Checks that every call is
         answered with a code its service has, that the bad ones are refused with the
         standard's codes, and that every cloud holds the fluid the node started with.
-        With --minutes M it repeats for M minutes and reports the node's RSS (--pid).
+        With --minutes M it repeats for M minutes and reports the node's RSS (--pid); a
+        client process that crashed before writing its results is reported and its calls
+        left out (in one round it fails the test).
         The clients end as killed processes do; with --clean as ROS processes should
         (rclpy shut down).
         Prints `ok: ...` per check and `faults_client: all checks passed`.
@@ -335,6 +337,9 @@ def storm(a):
     check(bool(widths), "the cloud arrives")
     fluid = widths[-1]
     rounds, rss, codes, wrong, unanswered, warm, hung = 0, [], [], [], [], [], 0
+    # Soak only: clients that crashed (rclpy) before writing their results, whose calls
+    # are not known; in one round such a client fails the test.
+    lost_clients = []
     t_start = time.monotonic()
     end = t_start + 60 * (a.minutes or 0)
     tmp = tempfile.mkdtemp()
@@ -375,7 +380,10 @@ def storm(a):
         check(all(rc == 0 or rc in TEARDOWN for rc in rcs), f"every client ran to its end: exit codes {rcs}")
         check(rc_churn == 0 or (rc_churn in TEARDOWN and " 0 not of" in out),
               "the joining and leaving subscriber saw the whole fluid every time")
-        for o in outs:
+        for o, rc in zip(outs, rcs):
+            if a.minutes and rc in TEARDOWN and not os.path.exists(o):
+                lost_clients.append((rounds, rc))
+                continue
             with open(o) as f:
                 r = json.load(f)
             codes += r["codes"]
@@ -386,7 +394,10 @@ def storm(a):
             break
     time.sleep(1.0)
     n = len(codes) + len(unanswered)
-    check(n == rounds * per * a.clients, f"{n} calls made")
+    if lost_clients:
+        print(f"{len(lost_clients)} client processes crashed before writing their results (round, exit status): "
+              f"{lost_clients}; their calls are not counted", flush=True)
+    check(n == (rounds * a.clients - len(lost_clients)) * per, f"{n} calls made")
     check(not unanswered, f"every call answered ({len(unanswered)} not (service, kind, index): {unanswered[:5]})")
     print(f"{hung} client processes hung (ended by SIGALRM after 10 s) or crashed at their end", flush=True)
     slow_warm = [w for w in warm if w > 1.0]
