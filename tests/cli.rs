@@ -206,6 +206,10 @@ fn bad_flags_exit_2() {
         vec!["bench", "loads", "--frictions=-0.1"],
         vec!["bench", "loads", "--frictions", "nan"],
         vec!["bench", "loads", "--options", "dfsph,vof"],
+        vec!["bench", "solution", "--rounds", "0"],
+        vec!["bench", "solution", "--duration=-1"],
+        vec!["bench", "solution", "--settings", "dfsph,vof"],
+        vec!["bench", "solution", "--scene", "/nonexistent/scene.yaml"],
     ] {
         let out = fluidrig(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
@@ -213,6 +217,11 @@ fn bad_flags_exit_2() {
     let out = fluidrig(&["bench", "loads", "--options", "vof"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("'vof'") && err.contains("dfsph-chebyshev"), "names the bad option and the good ones: {err}");
+    // A scene without the probes the benchmark reads is refused before any run.
+    let out = fluidrig(&["bench", "solution", "--scene", s, "--settings", "wcsph", "--rounds", "1"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("hydrostatic") && err.contains("surge_front"), "names the scene and the probe: {err}");
 }
 
 #[test]

@@ -306,6 +306,30 @@ enum BenchCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Time to solution: a dam break under WCSPH and DFSPH settings in rounds of
+    /// alternating order; wall seconds per simulated second, compression, front, and
+    /// each setting's speed against WCSPH's in the same round (table and JSON).
+    Solution {
+        /// Folder for solution.md and solution.json.
+        #[arg(long, default_value = "bench_out")]
+        out: PathBuf,
+        /// Scene file (YAML) with a `fluid_stats` and a `surge_front` probe (default:
+        /// config/scenes/dam_break_column_r10.yaml, the 100k column).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// The settings to run, comma-separated (default: all five).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        settings: Vec<bench::solution::SolutionSetting>,
+        /// Rounds of every setting, each in the other order.
+        #[arg(long, default_value_t = 2)]
+        rounds: usize,
+        /// Simulated seconds, instead of the scene's `duration_s`.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// The floating box's submerged fraction at rest against Archimedes, at several
     /// particle sizes and densities under both solvers (table and JSON).
     Buoyancy {
@@ -539,6 +563,20 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let runs = bench::loads::LoadsRuns { radii, frictions, options, duration_factor };
             let pool = thread_pool(threads)?;
             pool.install(|| bench::loads::loads(&out, &runs))
+        }
+        Command::Bench { which: BenchCommand::Solution { out, scene, settings, rounds, duration, threads } } => {
+            if rounds == 0 {
+                return Err(input_error("--rounds must be at least 1"));
+            }
+            if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
+                return Err(input_error(format!("--duration: must be a positive number of seconds, got {d}")));
+            }
+            let path = scene.unwrap_or_else(|| {
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/scenes/dam_break_column_r10.yaml")
+            });
+            let scene = Scene::load(&path)?;
+            let pool = thread_pool(threads)?;
+            pool.install(|| bench::solution::solution(&out, &scene, &settings, rounds, duration))
         }
         Command::Bench { which: BenchCommand::Buoyancy { out, radii, densities, boundary_pressure, threads } } => {
             if let Some(r) = radii.iter().find(|r| !(r.is_finite() && **r >= 0.001 && **r <= 0.01)) {

@@ -5,6 +5,7 @@ pub mod buoyancy;
 pub mod fuzz;
 pub mod loads;
 pub mod record;
+pub mod solution;
 pub mod stability;
 pub mod stepping;
 

@@ -206,6 +206,13 @@ fn run_modes(scene: &Scene, name: &str) -> anyhow::Result<(Vec<Outcome>, Outcome
         println!("  {:<34} {:>7.1} s, {:>6} steps", o.run.label, o.run.wall_s, o.run.steps);
         outcomes.push(o);
     }
+    // And at WCSPH's compression: `bench solution`'s flow setting (steps up to twice
+    // the scene's `dt_max_s`).
+    let flow = super::solution::SolutionSetting::DfsphFlow.apply(scene);
+    let mut o = run(&flow, "dfsph flow".to_string(), flow.time_stepping, 1.5, false);
+    o.run.mode = "dfsph";
+    println!("  {:<34} {:>7.1} s, {:>6} steps", o.run.label, o.run.wall_s, o.run.steps);
+    outcomes.push(o);
     let dt_stable = outcomes[0].run.min_dt_s;
     for (label, dt) in [("constant", dt_stable), ("constant /2", 0.5 * dt_stable)] {
         let o = run(scene, format!("{label} ({dt:.2e} s)"), Stepper::Constant { dt }, 1.0, true);
