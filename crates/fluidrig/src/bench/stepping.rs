@@ -206,10 +206,12 @@ fn run_modes(scene: &Scene, name: &str) -> anyhow::Result<(Vec<Outcome>, Outcome
         println!("  {:<34} {:>7.1} s, {:>6} steps", o.run.label, o.run.wall_s, o.run.steps);
         outcomes.push(o);
     }
-    // And at WCSPH's compression: `bench solution`'s flow setting (steps up to twice
-    // the scene's `dt_max_s`).
-    let flow = super::solution::SolutionSetting::DfsphFlow.apply(scene);
-    let mut o = run(&flow, "dfsph flow".to_string(), flow.time_stepping, 1.5, false);
+    // And at WCSPH's compression: `bench solution`'s flow setting, with the 5 ms bound
+    // of the rows above (twice these scenes' 1 ms, as `bench solution` would take,
+    // made the obstacles' run 1.6x slower: 300 steps against 120).
+    let flow = scene.with_method(Method::Dfsph(super::solution::FLOW));
+    let cfl = Cfl { lambda_v: super::solution::FLOW_LAMBDA_V, ..Cfl::DFSPH };
+    let mut o = run(&flow, "dfsph flow".to_string(), Stepper::GlobalCfl(cfl), 1.5, false);
     o.run.mode = "dfsph";
     println!("  {:<34} {:>7.1} s, {:>6} steps", o.run.label, o.run.wall_s, o.run.steps);
     outcomes.push(o);
