@@ -296,7 +296,7 @@ enum BenchCommand {
         /// each at (default: the scene's, 0.1).
         #[arg(long, value_delimiter = ',')]
         frictions: Vec<f64>,
-        /// The options to run, comma-separated (default: all four).
+        /// The options to run, comma-separated (default: the first four; dfsph-flow on request).
         #[arg(long, value_enum, value_delimiter = ',')]
         options: Vec<bench::loads::LoadsOption>,
         /// Fraction of the scene's duration to run (T = 7 at 1).

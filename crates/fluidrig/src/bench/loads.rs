@@ -307,7 +307,7 @@ pub fn compare(sim: &Simulation, data: &Lobovsky, option: &str, wall_s: f64) -> 
 }
 
 /// A density option and solver of the benchmark (`--options` names them in kebab case:
-/// summation, continuity, dfsph, dfsph-chebyshev).
+/// summation, continuity, dfsph, dfsph-chebyshev, dfsph-flow).
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum LoadsOption {
     Summation,
@@ -316,9 +316,13 @@ pub enum LoadsOption {
     /// DFSPH at the column's fast settings (README, "Solvers"): Chebyshev's
     /// extrapolation at 0.9 and a looser tolerance, with its smoothing iterations.
     DfsphChebyshev,
+    /// DFSPH's flow setting (`bench solution`'s `dfsph-flow`: WCSPH's compression, steps
+    /// of 0.6 particle diameters); on request only, not among [`LoadsOption::ALL`].
+    DfsphFlow,
 }
 
 impl LoadsOption {
+    /// What the benchmark runs by default and `tests/loads.rs` checks.
     pub const ALL: [LoadsOption; 4] =
         [LoadsOption::Summation, LoadsOption::Continuity, LoadsOption::Dfsph, LoadsOption::DfsphChebyshev];
 
@@ -331,6 +335,7 @@ impl LoadsOption {
             LoadsOption::Continuity => "wcsph continuity (delta 0.1)",
             LoadsOption::Dfsph => "dfsph",
             LoadsOption::DfsphChebyshev => "dfsph chebyshev 0.9 at 8e-4",
+            LoadsOption::DfsphFlow => super::solution::SolutionSetting::DfsphFlow.name(),
         }
     }
 
@@ -343,6 +348,7 @@ impl LoadsOption {
                 .with_density(Density::Continuity { delta: DEFAULT_DENSITY_DIFFUSION as f32 }),
             LoadsOption::Dfsph => scene.with_method(Method::dfsph()),
             LoadsOption::DfsphChebyshev => scene.with_method(Method::Dfsph(LoadsOption::CHEBYSHEV)),
+            LoadsOption::DfsphFlow => super::solution::SolutionSetting::DfsphFlow.apply(scene),
         }
     }
 }
