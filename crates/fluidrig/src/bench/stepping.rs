@@ -208,7 +208,7 @@ fn run_modes(scene: &Scene, name: &str) -> anyhow::Result<(Vec<Outcome>, Outcome
     }
     // And at WCSPH's compression: `bench solution`'s flow setting, with the 5 ms bound
     // of the rows above (twice these scenes' 1 ms, as `bench solution` would take,
-    // made the obstacles' run 1.6x slower: 300 steps against 120).
+    // gave the obstacles' run 300 steps against 120: 2.5 s against 1.6, in two sittings).
     let flow = scene.with_method(Method::Dfsph(super::solution::FLOW));
     let cfl = Cfl { lambda_v: super::solution::FLOW_LAMBDA_V, ..Cfl::DFSPH };
     let mut o = run(&flow, "dfsph flow".to_string(), Stepper::GlobalCfl(cfl), 1.5, false);
