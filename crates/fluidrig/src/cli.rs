@@ -568,9 +568,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             if rounds == 0 {
                 return Err(input_error("--rounds must be at least 1"));
             }
-            if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
-                return Err(input_error(format!("--duration: must be a positive number of seconds, got {d}")));
-            }
+            let duration = checked_duration(duration)?;
             let path = scene.unwrap_or_else(|| {
                 std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/scenes/dam_break_column_r10.yaml")
             });
@@ -595,6 +593,16 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let pool = thread_pool(threads)?;
             pool.install(|| bench::sampling2d(&out, iterations))
         }
+    }
+}
+
+/// A `--duration` flag: none, or a positive number of seconds (else an input error).
+fn checked_duration(duration: Option<f64>) -> anyhow::Result<Option<f64>> {
+    match duration {
+        Some(d) if !(d.is_finite() && d > 0.0) => {
+            Err(input_error(format!("--duration: must be a positive number of seconds, got {d}")))
+        }
+        d => Ok(d),
     }
 }
 
@@ -642,13 +650,7 @@ fn simulate(
     use std::sync::atomic::Ordering;
     use std::sync::Arc;
     let scene = Scene::load(&path)?;
-    let duration = match duration {
-        Some(d) if !(d.is_finite() && d > 0.0) => {
-            return Err(InputError(format!("--duration: must be a positive number of seconds, got {d}")).into())
-        }
-        Some(d) => d,
-        None => scene.duration,
-    };
+    let duration = checked_duration(duration)?.unwrap_or(scene.duration);
     if record.is_some() {
         // A signal ends the run between two steps and the recording is closed properly.
         // (A second handler in one process, as in tests, is refused: the first one stays.)

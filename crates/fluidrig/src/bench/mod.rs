@@ -94,6 +94,20 @@ pub fn fast_cfl() -> fluidrig_sph::time::Cfl {
     }
 }
 
+/// The mean of `f` over a run's `fluid_stats` samples (its first such probe), if it
+/// has any.
+pub(crate) fn stats_mean(
+    probes: &[fluidrig_sim::probes::ProbeSeries],
+    f: impl Fn(&fluidrig_sph::interpolation::FluidStats) -> f64,
+) -> Option<f64> {
+    probes.iter().find_map(|p| match &p.value {
+        fluidrig_sim::probes::ProbeValues::Stats(v) if !v.is_empty() => {
+            Some(v.iter().map(&f).sum::<f64>() / v.len() as f64)
+        }
+        _ => None,
+    })
+}
+
 fn median(times: &mut [f64]) -> f64 {
     times.sort_by(f64::total_cmp);
     times[times.len() / 2]

@@ -5,6 +5,7 @@
 //! steps, pressure iterations, mean compression and the surge front, and each
 //! setting's speed against WCSPH's in the same round.
 
+use super::loads::LoadsOption;
 use anyhow::Context;
 use fluidrig_sim::probes::ProbeValues;
 use fluidrig_sim::scene::{Method, Scene};
@@ -25,7 +26,7 @@ pub enum SolutionSetting {
     WcsphNoAcoustic,
     /// DFSPH at its defaults (0.05 % mean density error), the scene's step bounds.
     Dfsph,
-    /// DFSPH with Chebyshev's extrapolation at 0.9 and 8e-4 ([`super::loads::LoadsOption::CHEBYSHEV`]):
+    /// DFSPH with Chebyshev's extrapolation at 0.9 and 8e-4 ([`LoadsOption::CHEBYSHEV`]):
     /// under 0.1 % mean compression.
     DfsphChebyshev,
     /// DFSPH at WCSPH's compression: Chebyshev at 0.9 and 0.14 % with one smoothing
@@ -54,8 +55,8 @@ impl SolutionSetting {
         match self {
             SolutionSetting::Wcsph => "wcsph",
             SolutionSetting::WcsphNoAcoustic => "wcsph, no acoustic limit",
-            SolutionSetting::Dfsph => "dfsph",
-            SolutionSetting::DfsphChebyshev => "dfsph chebyshev 0.9 at 8e-4",
+            SolutionSetting::Dfsph => LoadsOption::Dfsph.name(),
+            SolutionSetting::DfsphChebyshev => LoadsOption::DfsphChebyshev.name(),
             SolutionSetting::DfsphFlow => "dfsph flow: chebyshev 0.9 at 1.4e-3, lambda_v 0.3, 2x dt_max",
         }
     }
@@ -76,8 +77,8 @@ impl SolutionSetting {
                 }
                 s
             }
-            SolutionSetting::Dfsph => scene.with_method(Method::dfsph()),
-            SolutionSetting::DfsphChebyshev => scene.with_method(Method::Dfsph(super::loads::LoadsOption::CHEBYSHEV)),
+            SolutionSetting::Dfsph => LoadsOption::Dfsph.apply(scene),
+            SolutionSetting::DfsphChebyshev => LoadsOption::DfsphChebyshev.apply(scene),
             SolutionSetting::DfsphFlow => {
                 let mut s = scene.with_method(Method::Dfsph(FLOW));
                 if let Some(c) = cfl(&s) {
@@ -119,13 +120,7 @@ fn run(scene: &Scene, setting: SolutionSetting, round: usize, duration: f64) -> 
     sim.run_until(duration, |_| {}).map_err(|e| err(&e))?;
     let wall_s = start.elapsed().as_secs_f64();
     let series = sim.probes.series();
-    let stats = series
-        .iter()
-        .find_map(|p| match &p.value {
-            ProbeValues::Stats(v) if !v.is_empty() => Some(v),
-            _ => None,
-        })
-        .context("no `fluid_stats` sample")?;
+    let mean_compression = super::stats_mean(&series, |s| s.mean_compression).context("no `fluid_stats` sample")?;
     let front = series
         .iter()
         .find(|p| p.kind == "surge_front")
@@ -146,7 +141,7 @@ fn run(scene: &Scene, setting: SolutionSetting, round: usize, duration: f64) -> 
         steps: sim.steps,
         density_iterations: dfsph.then(|| per_step(sim.solve_stats.density_iterations)),
         divergence_iterations: dfsph.then(|| per_step(sim.solve_stats.divergence_iterations)),
-        mean_compression: stats.iter().map(|s| s.mean_compression).sum::<f64>() / stats.len() as f64,
+        mean_compression,
         front_m: front,
         speedup_vs_wcsph: None,
     })

@@ -74,15 +74,7 @@ fn run(scene: &Scene, label: String, stepper: Stepper, cfl_scale: f64, acoustic:
     };
     let wall_s = t0.elapsed().as_secs_f64();
     let probes = sim.as_ref().map(|s| s.probes.series()).unwrap_or_default();
-    let mean_density_error = probes
-        .iter()
-        .find_map(|p| match &p.value {
-            ProbeValues::Stats(v) if !v.is_empty() => {
-                Some(v.iter().map(|s| s.mean_density_error).sum::<f64>() / v.len() as f64)
-            }
-            _ => None,
-        })
-        .unwrap_or(f64::NAN);
+    let mean_density_error = super::stats_mean(&probes, |s| s.mean_density_error).unwrap_or(f64::NAN);
     let run = SteppingRun {
         scene: s.name.clone(),
         label,
